@@ -1,0 +1,61 @@
+"""Frame conversions in scalar maths (REP-103: world ENU, body FLU; quaternions w, x, y, z).
+
+Scalar on purpose: these run several times per 2 ms tick, and numpy's per-call overhead on
+3- and 4-vectors costs more than the arithmetic. The same functions serve the fast path and
+the ROS nodes, so both produce bit-identical message fields.
+"""
+
+from __future__ import annotations
+
+import math
+
+Quat = tuple[float, float, float, float]
+Vec3 = tuple[float, float, float]
+
+
+def euler_to_quat(roll: float, pitch: float, yaw: float) -> Quat:
+    """ZYX (yaw, then pitch, then roll) Euler angles in rad → unit quaternion body→world."""
+    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
+    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
+    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
+    return (
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    )
+
+
+def quat_to_euler(w: float, x: float, y: float, z: float) -> Vec3:
+    """Unit quaternion body→world → ZYX Euler angles (roll, pitch, yaw) in rad."""
+    sinp = 2.0 * (w * y - z * x)
+    if sinp > 1.0:
+        sinp = 1.0
+    elif sinp < -1.0:
+        sinp = -1.0
+    return (
+        math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
+        math.asin(sinp),
+        math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)),
+    )
+
+
+def rotate(q: Quat, v: Vec3) -> Vec3:
+    """Rotate body-frame vector ``v`` into the world frame with body→world quaternion ``q``."""
+    w, x, y, z = q
+    vx, vy, vz = v
+    # t = 2 * (q_vec × v); v' = v + w t + q_vec × t
+    tx = 2.0 * (y * vz - z * vy)
+    ty = 2.0 * (z * vx - x * vz)
+    tz = 2.0 * (x * vy - y * vx)
+    return (
+        vx + w * tx + (y * tz - z * ty),
+        vy + w * ty + (z * tx - x * tz),
+        vz + w * tz + (x * ty - y * tx),
+    )
+
+
+def rotate_inverse(q: Quat, v: Vec3) -> Vec3:
+    """Rotate world-frame vector ``v`` into the body frame (inverse of :func:`rotate`)."""
+    w, x, y, z = q
+    return rotate((w, -x, -y, -z), v)
