@@ -8,14 +8,14 @@ The lookup is pure Python: ``ament_index_python`` is tried only if it imports.
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 PACKAGE = "crazyflie_sil"
 _SOURCE_ROOT = Path(__file__).resolve().parent.parent
 
 
-@lru_cache(maxsize=None)
+@cache
 def share_dir() -> Path:
     """The directory holding ``config/`` and ``msg_defs/`` for this installation."""
     if (_SOURCE_ROOT / "config" / "profiles").is_dir():

@@ -1,0 +1,110 @@
+"""``crazyflie-sil``: fly a plan (fast path or node graph), and the tools around a run.
+
+Exit codes: 0 the flight completed, 1 it ended crashed or timed out, 2 bad input (the
+message names the field), 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import sys
+from pathlib import Path
+
+from crazyflie_sil.errors import ConfigError
+
+
+def _default_run_dir(plan: str) -> Path:
+    # Wall-clock time names the folder only; nothing in the loop reads it.
+    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    return Path("runs") / f"{stamp}_{Path(plan).stem}"
+
+
+def _add_run_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--plan", default="A", help="A, B (report Tables 4-5) or a plan YAML path")
+    p.add_argument("--profile", default="lab4", help="vehicle profile: lab4 (default), sysid, "
+                   "or a params file")
+    p.add_argument("--firmware", default=None, choices=None,
+                   help="firmware variant 2021.06 or 2026.08 (default: the profile's)")
+    p.add_argument("--seed", type=int, default=0, help="noise seed (recorded in the bag)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="run directory (default runs/<date-time>_<plan>/); the bag is OUT/bag")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a parameter: vehicle.mass=0.03, posCtlPid.xKp=2.5, "
+                   "sensing.rate_std_deg_s=0, ... (repeatable)")
+    p.add_argument("--no-record", action="store_true", help="do not write a bag")
+
+
+def _print_summary(result, out=sys.stdout) -> None:
+    ft = result.flight_time
+    print(f"status: {result.status}" + (f" ({result.reason})" if result.reason else ""),
+          file=out)
+    print(f"flight time: {ft:.3f} s" if ft is not None else "flight time: -", file=out)
+    for wp in result.waypoints:
+        t = wp["time"]
+        pos = ", ".join(f"{v:g}" for v in wp["position"])
+        txt = f"{t:7.3f} s" if t is not None else "      - "
+        print(f"  waypoint {wp['index']} [{pos}] hold {wp['hold']:g} s: {txt}"
+              f"  (restarts {wp['restarts']})", file=out)
+    print(f"simulated {result.sim_time:.3f} s in {result.wall_time:.3f} s wall "
+          f"({result.real_time_factor:.1f}x real time)", file=out)
+    if result.bag:
+        print(f"bag: {result.bag}", file=out)
+
+
+def cmd_fly(args: argparse.Namespace) -> int:
+    from crazyflie_sil.config import load_config, parse_overrides
+    from crazyflie_sil.flight.plan import load_plan
+
+    overrides = parse_overrides(args.overrides)
+    # the plan's bounds check needs the vehicle's crash box: load the profile first
+    base = load_config(args.profile, args.firmware, args.seed,
+                       {k: v for k, v in overrides.items() if k.startswith("vehicle.")})
+    plan = load_plan(args.plan, base.vehicle.bbox_xy, base.vehicle.bbox_z)
+    cfg = load_config(args.profile, args.firmware, args.seed, overrides, plan.gains)
+    run_dir = args.out or _default_run_dir(args.plan)
+    if not args.fast:
+        print("crazyflie-sil fly: the ROS node graph is not available yet; use --fast",
+              file=sys.stderr)
+        return 2
+    from crazyflie_sil.sim.fast import run_fast
+
+    bag = None if args.no_record else run_dir / "bag"
+    if bag is not None and bag.exists():
+        raise ConfigError("--out", f"{bag} already exists; choose another run directory")
+    if bag is not None:
+        run_dir.mkdir(parents=True, exist_ok=True)
+    result = run_fast(cfg, plan, bag, record=not args.no_record)
+    _print_summary(result)
+    if bag is not None:
+        (run_dir / "summary.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+    return 0 if result.status == "complete" else 1
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="crazyflie-sil", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    fly = sub.add_parser("fly", help="fly a flight plan and record it")
+    _add_run_args(fly)
+    fly.add_argument("--fast", action="store_true",
+                     help="the in-process fast path (no ROS, same core objects)")
+    fly.set_defaults(func=cmd_fly)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ConfigError as exc:
+        print(f"crazyflie-sil: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("crazyflie-sil: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
