@@ -5,7 +5,7 @@
 # (`crazyflie-sil fly --set vehicle.mass=0.030`).
 /**:
   ros__parameters:
-    profile: lab4
+    profile: lab4                   # the profile name recorded in every bag
     firmware_variant: "2021.06"     # design.md §6: the seed-era firmware is the default with lab4
     vehicle:
       mass: 0.0286                  # report §III.D.1: 27 g Crazyflie + 1.6 g Flow Deck v2
@@ -26,7 +26,7 @@
       integrator: euler             # report Eq. 11, forward Euler at the 2 ms tick
       dt: 0.002                     # design.md §4: 500 Hz plant tick
       bbox_xy: 10.0                 # crash box (design.md §6), metres from the origin
-      bbox_z: 10.0
+      bbox_z: 10.0                  # crash box height, m (design.md §6)
     sensing:
       position_std: 0.005           # report Table 3, m
       velocity_std: 0.02            # report Table 3, m/s

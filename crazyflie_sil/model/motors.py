@@ -116,7 +116,7 @@ class MotorModel:
         if pwm is None:
             self._r1 = self._r2 = self._r3 = self._r4 = 0.0
             return
-        p1, p2, p3, p4 = _checked_pwm(pwm)
+        p1, p2, p3, p4 = check_pwm(pwm)
         self._r1 = self.command_rpm(p1)
         self._r2 = self.command_rpm(p2)
         self._r3 = self.command_rpm(p3)
@@ -148,33 +148,27 @@ class MotorModel:
         r2 = self._r2
         r3 = self._r3
         r4 = self._r4
-        # Lag, then the ramp clamp (module docstring). d = target − current change.
-        d1 = (u1 - r1) * a
-        d2 = (u2 - r2) * a
-        d3 = (u3 - r3) * a
-        d4 = (u4 - r4) * a
-        if d1 > s:
-            d1 = s
-        elif d1 < -s:
-            d1 = -s
-        if d2 > s:
-            d2 = s
-        elif d2 < -s:
-            d2 = -s
-        if d3 > s:
-            d3 = s
-        elif d3 < -s:
-            d3 = -s
-        if d4 > s:
-            d4 = s
-        elif d4 < -s:
-            d4 = -s
-        # When the change is not clamped and there is no lag, land exactly on the command
-        # (r + (u − r) can differ from u in the last bit).
-        r1 = u1 if (a == 1.0 and d1 == u1 - r1) else r1 + d1
-        r2 = u2 if (a == 1.0 and d2 == u2 - r2) else r2 + d2
-        r3 = u3 if (a == 1.0 and d3 == u3 - r3) else r3 + d3
-        r4 = u4 if (a == 1.0 and d4 == u4 - r4) else r4 + d4
+        # Lag, then the ramp clamp (module docstring). Without lag and inside the ramp
+        # limit the rotor lands exactly on the command (r + (u − r) may differ from u in
+        # the last bit, which would break exact hover equilibria).
+        if a < 1.0:
+            d1 = (u1 - r1) * a
+            d2 = (u2 - r2) * a
+            d3 = (u3 - r3) * a
+            d4 = (u4 - r4) * a
+            r1 = r1 + s if d1 > s else (r1 - s if d1 < -s else r1 + d1)
+            r2 = r2 + s if d2 > s else (r2 - s if d2 < -s else r2 + d2)
+            r3 = r3 + s if d3 > s else (r3 - s if d3 < -s else r3 + d3)
+            r4 = r4 + s if d4 > s else (r4 - s if d4 < -s else r4 + d4)
+        else:
+            d1 = u1 - r1
+            d2 = u2 - r2
+            d3 = u3 - r3
+            d4 = u4 - r4
+            r1 = r1 + s if d1 > s else (r1 - s if d1 < -s else u1)
+            r2 = r2 + s if d2 > s else (r2 - s if d2 < -s else u2)
+            r3 = r3 + s if d3 > s else (r3 - s if d3 < -s else u3)
+            r4 = r4 + s if d4 > s else (r4 - s if d4 < -s else u4)
         self._r1 = r1
         self._r2 = r2
         self._r3 = r3
@@ -216,7 +210,8 @@ class MotorModel:
         return (km * self._r1 ** 2, km * self._r2 ** 2, km * self._r3 ** 2, km * self._r4 ** 2)
 
 
-def _checked_pwm(pwm: Sequence[float]) -> tuple[float, float, float, float]:
+def check_pwm(pwm: Sequence[float]) -> tuple[float, float, float, float]:
+    """Validate 4 motor commands in 0..65535 (ValueError naming ``pwm`` otherwise)."""
     if len(pwm) != 4:
         raise ValueError(f"pwm: expected 4 motor commands, got {pwm!r}")
     p1, p2, p3, p4 = pwm
@@ -232,6 +227,8 @@ def pwm_for_thrust(params: VehicleParams, thrust_per_motor: float) -> float:
     Needed because the cubic has no convenient inverse; valid because ``VehicleParams``
     checks that RPM(PWM) is non-decreasing. Raises ValueError if the thrust is out of range.
     """
+    if thrust_per_motor == 0.0:
+        return 0.0  # PWM 0 = motor off (module docstring)
     kf = params.ct * params.rho * params.prop_diameter ** 4 / 3600.0
     rpm_target = math.sqrt(thrust_per_motor / kf) if thrust_per_motor > 0.0 else 0.0
     lo, hi = 0.0, float(PWM_MAX)
