@@ -1,1 +1,37 @@
-"""bag"""
+"""Bag writing and reading: rosbag2 directories (metadata v9) with one MCAP file.
+
+ROS-free on purpose (no rclpy): the fast path writes bags without a ROS runtime, and the
+recorder node only adapts raw subscription bytes to :meth:`BagWriter.write`.
+
+- :mod:`.cdr`: vectorised CDR encoders, one ``(N, size)`` uint8 row per message
+- :mod:`.runrecord`: the bag-only ``crazyflie_sil/msg/RunRecord`` (run identity and result)
+- :mod:`.writer`: :class:`BagWriter` (bulk merge of topics into time-ordered MCAP chunks)
+- :mod:`.reader`: :func:`read_bag`, :func:`read_topic_arrays`
+- :mod:`.salvage`: :func:`salvage` for files whose writer was killed
+"""
+
+from .reader import read_bag, read_raw, read_run_records, read_topic_arrays
+from .runrecord import RUN_RECORD_TYPE, RunRecord, decode_run_record, encode_run_record
+from .salvage import SalvageReport, salvage
+from .types import UnknownMessageType, type_info, typestore
+from .writer import DEFAULT_QOS, BagWriter, BagWriterError, qos_profile
+
+__all__ = [
+    "DEFAULT_QOS",
+    "RUN_RECORD_TYPE",
+    "BagWriter",
+    "BagWriterError",
+    "RunRecord",
+    "SalvageReport",
+    "UnknownMessageType",
+    "decode_run_record",
+    "encode_run_record",
+    "qos_profile",
+    "read_bag",
+    "read_raw",
+    "read_run_records",
+    "read_topic_arrays",
+    "salvage",
+    "type_info",
+    "typestore",
+]
