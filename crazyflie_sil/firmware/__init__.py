@@ -1,1 +1,27 @@
-"""firmware"""
+"""Emulation of the Crazyflie firmware's cascaded PID controller (firmware.md), pure Python.
+
+One module per firmware stage, named after the firmware files they emulate:
+
+* :mod:`.pid` — the generic PID (``pid.c``), both behaviours (firmware.md §2);
+* :mod:`.lpf2p` — the 2nd-order Butterworth low-pass (``filter.c``, §3);
+* :mod:`.position_controller` — position + velocity PIDs (``position_controller_pid.c``, §5);
+* :mod:`.attitude_controller` — attitude + rate PIDs (``attitude_pid_controller.c``, §7);
+* :mod:`.power_distribution` — X mixing and motor saturation (§8);
+* :mod:`.controller` — :class:`FirmwareController`, the tick-gated ``controllerPid`` (§1, §6)
+  with the sensor driver's 80 Hz gyro low-pass in front;
+* :mod:`.params` — the parameter tree and its defaults per variant (§4).
+
+Two firmware tags are emulated, :data:`VARIANTS`: ``"2021.06"`` (the seed-era firmware) and
+``"2026.08"`` (current). Units are the firmware's own (firmware.md §9): m, m/s, degrees with
+the legacy pitch sign (+ = nose up), deg/s, PWM counts. No ROS and no numpy here.
+
+Known, deliberate difference from the compiled firmware: arithmetic is in Python's double
+precision, the firmware's in float32. Results agree to float32 rounding (~1e-7 relative);
+a truncation to int16/int32 can differ by one count only when a value lies within that
+rounding of an integer.
+"""
+
+from .controller import FirmwareController
+from .params import VARIANTS, default_params, validate_params
+
+__all__ = ["FirmwareController", "VARIANTS", "default_params", "validate_params"]

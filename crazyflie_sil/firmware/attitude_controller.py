@@ -1,0 +1,137 @@
+"""Attitude and attitude-rate PIDs (``attitude_pid_controller.c``), firmware.md §7.
+
+Both stages run at 500 Hz with dt = 0.002 s (firmware.md §1):
+
+* **attitude** (deg → deg/s): roll and pitch PIDs on setpoint − measured (legacy pitch on both
+  sides); the yaw error is wrapped **once** into ±180 — outside the PID and injected with
+  ``pidSetError`` in 2021.06, inside ``pidUpdate`` with ``isYawAngle`` in 2026.08. No output
+  limit; integration limits 20 / 20 / 360; kd only on yaw (0.35).
+* **rate** (deg/s → actuator units): three PIDs, integration limits 33.3 / 33.3 / 166.7, no
+  output limit in the PID; each output is saturated to ±32767 and truncated toward 0 to an
+  int16 (:func:`saturate_int16`).
+
+The D filters are disabled on all six PIDs in every version (15/30 Hz are defined, unused).
+"""
+
+from __future__ import annotations
+
+from .pid import Pid, Pid2021, make_pid
+
+__all__ = ["ATTITUDE_RATE", "ATTITUDE_DT", "INT16_MAX", "AttitudeController",
+           "saturate_int16"]
+
+ATTITUDE_RATE = 500
+"""Hz, ``ATTITUDE_RATE`` (firmware.md §1)."""
+ATTITUDE_DT = 1.0 / ATTITUDE_RATE
+"""s, ``ATTITUDE_UPDATE_DT`` (firmware.md §1)."""
+ATTITUDE_LPF_CUTOFF = 15.0
+ATTITUDE_RATE_LPF_CUTOFF = 30.0
+"""Hz, defined in the firmware but disabled (firmware.md §4, §7)."""
+INT16_MAX = 32767
+
+# Integration limits on ∫e dt (firmware.md §4), fixed firmware constants.
+PID_ROLL_INTEGRATION_LIMIT = 20.0
+PID_PITCH_INTEGRATION_LIMIT = 20.0
+PID_YAW_INTEGRATION_LIMIT = 360.0
+PID_ROLL_RATE_INTEGRATION_LIMIT = 33.3
+PID_PITCH_RATE_INTEGRATION_LIMIT = 33.3
+PID_YAW_RATE_INTEGRATION_LIMIT = 166.7
+
+
+def saturate_int16(value: float) -> int:
+    """``saturateSignedInt16``: clamp to ±32767 (symmetric, so it can be negated), truncate.
+
+    The C cast truncates toward 0. NaN gives 0: the firmware's comparison-based clamp lets NaN
+    through to the float→int16 conversion, which the Cortex-M4 (VCVT) turns into 0.
+    """
+    if value > INT16_MAX:
+        return INT16_MAX
+    if value < -INT16_MAX:
+        return -INT16_MAX
+    if value != value:
+        return 0
+    return int(value)
+
+
+class AttitudeController:
+    """The six attitude/rate PIDs of one firmware variant and their last outputs."""
+
+    __slots__ = ("variant", "pid_roll", "pid_pitch", "pid_yaw", "pid_roll_rate",
+                 "pid_pitch_rate", "pid_yaw_rate", "roll_output", "pitch_output",
+                 "yaw_output")
+
+    def __init__(self, variant: str, params: dict[str, float]) -> None:
+        self.variant = variant
+
+        def pid(group: str, ax: str, i_limit: float, cutoff: float,
+                is_yaw: bool = False) -> Pid:
+            kff = params.get(f"{group}.{ax}_kff", 0.0)
+            return make_pid(variant, params[f"{group}.{ax}_kp"], params[f"{group}.{ax}_ki"],
+                            params[f"{group}.{ax}_kd"], ATTITUDE_DT, kff=kff,
+                            sampling_rate=ATTITUDE_RATE, cutoff_freq=cutoff,
+                            enable_d_filter=False, i_limit=i_limit,
+                            is_yaw_angle=is_yaw and variant != "2021.06")
+
+        self.pid_roll = pid("pid_attitude", "roll", PID_ROLL_INTEGRATION_LIMIT,
+                            ATTITUDE_LPF_CUTOFF)
+        self.pid_pitch = pid("pid_attitude", "pitch", PID_PITCH_INTEGRATION_LIMIT,
+                             ATTITUDE_LPF_CUTOFF)
+        self.pid_yaw = pid("pid_attitude", "yaw", PID_YAW_INTEGRATION_LIMIT,
+                           ATTITUDE_LPF_CUTOFF, is_yaw=True)
+        self.pid_roll_rate = pid("pid_rate", "roll", PID_ROLL_RATE_INTEGRATION_LIMIT,
+                                 ATTITUDE_RATE_LPF_CUTOFF)
+        self.pid_pitch_rate = pid("pid_rate", "pitch", PID_PITCH_RATE_INTEGRATION_LIMIT,
+                                  ATTITUDE_RATE_LPF_CUTOFF)
+        self.pid_yaw_rate = pid("pid_rate", "yaw", PID_YAW_RATE_INTEGRATION_LIMIT,
+                                ATTITUDE_RATE_LPF_CUTOFF)
+        self.roll_output = self.pitch_output = self.yaw_output = 0
+
+    def correct_attitude(self, roll: float, pitch: float, yaw: float, roll_sp: float,
+                         pitch_sp: float, yaw_sp: float) -> tuple[float, float, float]:
+        """``attitudeControllerCorrectAttitudePID``: return the rate setpoints (deg/s)."""
+        roll_rate_sp = self.pid_roll.update(roll_sp, roll)
+        pitch_rate_sp = self.pid_pitch.update(pitch_sp, pitch)
+        pid_yaw = self.pid_yaw
+        if isinstance(pid_yaw, Pid2021):
+            # Old: wrap once outside the PID, inject with pidSetError (firmware.md §7).
+            err = yaw_sp - yaw
+            if err > 180.0:
+                err -= 360.0
+            elif err < -180.0:
+                err += 360.0
+            pid_yaw.set_error(err)
+            yaw_rate_sp = pid_yaw.update(yaw_sp, yaw, False)
+        else:
+            yaw_rate_sp = pid_yaw.update(yaw_sp, yaw)  # isYawAngle wraps inside
+        return roll_rate_sp, pitch_rate_sp, yaw_rate_sp
+
+    def correct_rate(self, roll_rate: float, pitch_rate: float, yaw_rate: float,
+                     roll_rate_sp: float, pitch_rate_sp: float, yaw_rate_sp: float) -> None:
+        """``attitudeControllerCorrectRatePID``: outputs saturated to int16 (firmware.md §7).
+
+        ``pitch_rate`` is in the legacy sign; the caller passes −gyro.y (firmware.md §6).
+        """
+        # saturate_int16 inlined (hot path; same code, tested against the function).
+        v = self.pid_roll_rate.update(roll_rate_sp, roll_rate)
+        self.roll_output = (INT16_MAX if v > INT16_MAX else -INT16_MAX if v < -INT16_MAX
+                            else int(v) if v == v else 0)
+        v = self.pid_pitch_rate.update(pitch_rate_sp, pitch_rate)
+        self.pitch_output = (INT16_MAX if v > INT16_MAX else -INT16_MAX if v < -INT16_MAX
+                             else int(v) if v == v else 0)
+        v = self.pid_yaw_rate.update(yaw_rate_sp, yaw_rate)
+        self.yaw_output = (INT16_MAX if v > INT16_MAX else -INT16_MAX if v < -INT16_MAX
+                           else int(v) if v == v else 0)
+
+    def actuator_output(self) -> tuple[int, int, int]:
+        """``attitudeControllerGetActuatorOutput``: (roll, pitch, yaw) int16, yaw not negated."""
+        return self.roll_output, self.pitch_output, self.yaw_output
+
+    def reset_all(self, roll: float, pitch: float, yaw: float) -> None:
+        """``attitudeControllerResetAllPID``: attitude PIDs to the current attitude (2026; 2021
+        ignores it), rate PIDs to 0 (firmware.md §6)."""
+        self.pid_roll.reset(roll)
+        self.pid_pitch.reset(pitch)
+        self.pid_yaw.reset(yaw)
+        self.pid_roll_rate.reset(0.0)
+        self.pid_pitch_rate.reset(0.0)
+        self.pid_yaw_rate.reset(0.0)
