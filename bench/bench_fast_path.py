@@ -39,10 +39,10 @@ def _components(cfg, n: int = 20000) -> dict[str, float]:
     for _ in range(n):
         plant.step(pwm)
     out["plant.step"] = (time.perf_counter() - t0) / n * 1e6
-    args = (plant.position, plant.velocity, plant.quaternion, plant.omega, plant.acceleration)
+    args = (plant.position, plant.velocity, plant.quaternion, plant.omega)
     t0 = time.perf_counter()
     for _ in range(n):
-        est, _imu = sensors.measure(*args)
+        est = sensors.measure(*args)
     out["sensors.measure"] = (time.perf_counter() - t0) / n * 1e6
     sp = (0.0, 0.0, 0.5, 0.0)
     t0 = time.perf_counter()
@@ -51,7 +51,7 @@ def _components(cfg, n: int = 20000) -> dict[str, float]:
     out["controller (2 fw ticks)"] = (time.perf_counter() - t0) / n * 1e6
     t0 = time.perf_counter()
     for _ in range(n):
-        truth_fields(*args[:4])
+        truth_fields(*args)
     out["truth_fields"] = (time.perf_counter() - t0) / n * 1e6
     return out
 

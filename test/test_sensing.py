@@ -8,8 +8,15 @@ import numpy as np
 import pytest
 
 from crazyflie_sil.errors import ConfigError
-from crazyflie_sil.model.frames import euler_to_quat, quat_to_euler, rotate, rotate_inverse
-from crazyflie_sil.sensing import NoiseParams, SensorNoise, Sensors
+from crazyflie_sil.model.frames import (
+    euler_to_quat,
+    quat_to_euler,
+    rotate,
+    rotate_inverse,
+    rotate_many,
+)
+from crazyflie_sil.sensing import NoiseParams, SensorNoise, Sensors, truth_fields
+from crazyflie_sil.sensing.estimator import imu_specific_force_many, truth_linear_many
 
 
 def _draw(seed, n=5000, **kw):
@@ -47,12 +54,32 @@ def test_negative_sigma_is_refused_by_name():
 def test_sensors_reset_reproduces_and_imu_reads_gravity_at_rest():
     s = Sensors(NoiseParams(), 9, 0.002)
     q = (1.0, 0.0, 0.0, 0.0)
-    first = s.measure((0, 0, 0), (0, 0, 0), q, (0, 0, 0), (0, 0, 0))
+    first = s.measure((0, 0, 0), (0, 0, 0), q, (0, 0, 0))
     s.reset()
-    assert s.measure((0, 0, 0), (0, 0, 0), q, (0, 0, 0), (0, 0, 0)) == first
+    assert s.measure((0, 0, 0), (0, 0, 0), q, (0, 0, 0)) == first
     quiet = Sensors(NoiseParams(0, 0, 0, 0), 0, 0.002)
-    est, imu = quiet.measure((1, 2, 3), (0.5, 0, 0), q, (0, 0, 0), (0, 0, 0))
-    assert est.position == (1, 2, 3) and imu.linear_acceleration == (0.0, 0.0, 9.81)
+    est = quiet.measure((1, 2, 3), (0.5, 0, 0), q, (0, 0, 0))
+    imu = quiet.imu(est, q, (0.0, 0.0, 0.0))
+    assert est.position == (1, 2, 3) and est.linear == (0.5, 0.0, 0.0)
+    assert imu.linear_acceleration == (0.0, 0.0, 9.81)
+
+
+def test_vectorised_conversions_equal_the_scalar_ones_bit_for_bit():
+    """The fast path derives message fields in numpy; nodes compute them per message."""
+    rng = np.random.default_rng(1)
+    quats = rng.normal(size=(500, 4))
+    quats /= np.linalg.norm(quats, axis=1, keepdims=True)
+    vecs = rng.normal(size=(500, 3)) * 3.0
+    s = Sensors(NoiseParams(), 0, 0.002)
+    est = s.measure((0, 0, 0), (0, 0, 0), (1.0, 0.0, 0.0, 0.0), (0, 0, 0))
+    many_v = truth_linear_many(quats, vecs)
+    many_f = imu_specific_force_many(quats, vecs, 9.81)
+    many_r = rotate_many(quats, vecs)
+    for i in range(500):
+        q, v = tuple(quats[i]), tuple(vecs[i])
+        assert truth_fields((0, 0, 0), v, q, (0, 0, 0)).linear == tuple(many_v[i])
+        assert s.imu(est, q, v).linear_acceleration == tuple(many_f[i])
+        assert rotate(q, v) == tuple(many_r[i])
 
 
 def test_frames_round_trip():

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 Quat = tuple[float, float, float, float]
 Vec3 = tuple[float, float, float]
 
@@ -59,3 +61,28 @@ def rotate_inverse(q: Quat, v: Vec3) -> Vec3:
     """Rotate world-frame vector ``v`` into the body frame (inverse of :func:`rotate`)."""
     w, x, y, z = q
     return rotate((w, -x, -y, -z), v)
+
+
+def rotate_many(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Vectorised :func:`rotate` over rows: ``q`` (N, 4) w, x, y, z and ``v`` (N, 3).
+
+    The expression is the scalar one, operation for operation (only +, −, ×, which IEEE
+    754 rounds identically in numpy and in Python floats), so a value computed here on the
+    fast path equals, bit for bit, the same value computed per message in a node.
+    """
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    vx, vy, vz = v[:, 0], v[:, 1], v[:, 2]
+    tx = 2.0 * (y * vz - z * vy)
+    ty = 2.0 * (z * vx - x * vz)
+    tz = 2.0 * (x * vy - y * vx)
+    return np.stack((
+        vx + w * tx + (y * tz - z * ty),
+        vy + w * ty + (z * tx - x * tz),
+        vz + w * tz + (x * ty - y * tx),
+    ), axis=1)
+
+
+def rotate_inverse_many(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Vectorised :func:`rotate_inverse` (bit-identical to it, see :func:`rotate_many`)."""
+    conj = q * np.array([1.0, -1.0, -1.0, -1.0])
+    return rotate_many(conj, v)

@@ -10,7 +10,15 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from crazyflie_sil.model.frames import Quat, Vec3, euler_to_quat, quat_to_euler, rotate_inverse
+import numpy as np
+
+from crazyflie_sil.model.frames import (
+    Quat,
+    Vec3,
+    euler_to_quat,
+    rotate_inverse,
+    rotate_inverse_many,
+)
 from crazyflie_sil.sensing.noise import NoiseParams, SensorNoise
 
 
@@ -46,26 +54,54 @@ class Sensors:
     def reset(self) -> None:
         self.noise.reset()
 
-    def measure(self, position: Vec3, velocity_world: Vec3, quaternion: Quat, omega: Vec3,
-                acceleration_world: Vec3) -> tuple[OdomFields, ImuFields]:
-        """The noisy estimate (and IMU reading) of one tick."""
+    def measure(self, position: Vec3, velocity_world: Vec3, quaternion: Quat,
+                omega: Vec3) -> OdomFields:
+        """The noisy estimate of one tick: ground truth + noise on all 12 states.
+
+        Noise goes on the ZYX Euler angles, as in the report; the estimate's quaternion is
+        built from the noisy angles and its twist is expressed in the (noisy) body frame.
+        Written out inline (this is :func:`quat_to_euler`, :func:`euler_to_quat` and
+        :func:`rotate_inverse`, same operations) because it runs every tick.
+        """
         n = self.noise.sample()
-        roll, pitch, yaw = quat_to_euler(*quaternion)
-        roll += n[6]
-        pitch += n[7]
-        yaw = _wrap(yaw + n[8])
+        w, x, y, z = quaternion
+        sinp = 2.0 * (w * y - z * x)
+        if sinp > 1.0:
+            sinp = 1.0
+        elif sinp < -1.0:
+            sinp = -1.0
+        roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)) + n[6]
+        pitch = math.asin(sinp) + n[7]
+        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)) + n[8]
+        if not -math.pi < yaw <= math.pi:
+            yaw = math.atan2(math.sin(yaw), math.cos(yaw))
         q = euler_to_quat(roll, pitch, yaw)
-        pos = (position[0] + n[0], position[1] + n[1], position[2] + n[2])
         vel = (velocity_world[0] + n[3], velocity_world[1] + n[4], velocity_world[2] + n[5])
-        rates = (omega[0] + n[9], omega[1] + n[10], omega[2] + n[11])
-        est = OdomFields(pos, q, rotate_inverse(q, vel), rates)
+        return OdomFields(
+            (position[0] + n[0], position[1] + n[1], position[2] + n[2]),
+            q,
+            rotate_inverse(q, vel),
+            (omega[0] + n[9], omega[1] + n[10], omega[2] + n[11]),
+        )
+
+    def imu(self, estimate: OdomFields, quaternion: Quat, acceleration_world: Vec3) -> ImuFields:
+        """The IMU message of a tick: estimate's attitude and raw gyro, true specific force.
+
+        ``imu_specific_force_many`` computes the same values vectorised (bit-identical).
+        """
         ax, ay, az = acceleration_world
         specific = rotate_inverse(quaternion, (ax, ay, az + self.gravity))
-        return est, ImuFields(q, rates, specific)
+        return ImuFields(estimate.orientation, estimate.angular, specific)
 
 
-def _wrap(angle: float) -> float:
-    """Wrap to (−π, π]."""
-    if -math.pi < angle <= math.pi:
-        return angle
-    return math.atan2(math.sin(angle), math.cos(angle))
+def imu_specific_force_many(quaternion: np.ndarray, acceleration_world: np.ndarray,
+                            gravity: float) -> np.ndarray:
+    """Vectorised specific force of :meth:`Sensors.imu` over rows (N, 4) and (N, 3)."""
+    acc = acceleration_world.copy()
+    acc[:, 2] = acc[:, 2] + gravity
+    return rotate_inverse_many(quaternion, acc)
+
+
+def truth_linear_many(quaternion: np.ndarray, velocity_world: np.ndarray) -> np.ndarray:
+    """Vectorised body-frame velocity of :func:`truth_fields` (bit-identical)."""
+    return rotate_inverse_many(quaternion, velocity_world)

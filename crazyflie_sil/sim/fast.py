@@ -19,7 +19,7 @@ from crazyflie_sil.config import RunConfig
 from crazyflie_sil.flight.commander import COMPLETE, CRASHED, TIMEOUT, Commander
 from crazyflie_sil.flight.plan import FlightPlan
 from crazyflie_sil.model import Plant
-from crazyflie_sil.sensing.estimator import Sensors, truth_fields
+from crazyflie_sil.sensing.estimator import Sensors
 from crazyflie_sil.sim.onboard import OnboardController
 from crazyflie_sil.sim.recording import TickLog
 from crazyflie_sil.sim.timing import is_position_tick
@@ -76,7 +76,7 @@ def run_fast(cfg: RunConfig, plan: FlightPlan, out: Path | str | None = None,
     try:
         while True:
             pos, vel, quat, omega = plant.position, plant.velocity, plant.quaternion, plant.omega
-            est, imu = sensors.measure(pos, vel, quat, omega, plant.acceleration)
+            est = sensors.measure(pos, vel, quat, omega)
             position_tick = is_position_tick(k)
             status_changed = False
             if position_tick:
@@ -84,8 +84,8 @@ def run_fast(cfg: RunConfig, plan: FlightPlan, out: Path | str | None = None,
                 setpoint = commander.setpoint()
             pwm = onboard.step(k, est, setpoint)
             if log is not None:
-                log.tick(k, truth_fields(pos, vel, quat, omega), plant.rotor_speed,
-                         plant.rotor_thrust, est, imu, pwm,
+                log.tick(k, pos, vel, quat, omega, plant.acceleration, plant.rotor_speed,
+                         plant.rotor_thrust, est, pwm,
                          setpoint if position_tick else None,
                          fc.velocity_setpoint if position_tick else None,
                          fc.attitude_setpoint, fc.rate_setpoint)

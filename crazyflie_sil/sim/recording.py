@@ -21,12 +21,17 @@ from crazyflie_sil.bag import cdr
 from crazyflie_sil.bag.writer import BagWriter
 from crazyflie_sil.config import RunConfig
 from crazyflie_sil.flight.plan import FlightPlan
-from crazyflie_sil.model.frames import euler_to_quat
-from crazyflie_sil.sensing.estimator import ImuFields, OdomFields
+from crazyflie_sil.model.frames import Quat, Vec3, euler_to_quat
+from crazyflie_sil.sensing.estimator import (
+    OdomFields,
+    imu_specific_force_many,
+    truth_linear_many,
+)
 from crazyflie_sil.sim.timing import stamp_ns
 from crazyflie_sil.topics import MOTOR_NAMES, WORLD_FRAME, Topics
 
 FLUSH_TICKS = 250
+_ROW = 47  # floats per tick in TickLog.rows
 _RAD = math.pi / 180.0
 
 
@@ -75,34 +80,27 @@ class TickLog:
 
     def _clear(self) -> None:
         self.k: list[int] = []
-        self.gt: list[float] = []
-        self.rot: list[float] = []
-        self.est: list[float] = []
-        self.imu: list[float] = []
-        self.mot: list[int] = []
-        self.att: list[float] = []
-        self.rate: list[float] = []
+        self.rows: list[float] = []   # _ROW floats per tick, see tick()
         self.kp: list[int] = []
-        self.sp: list[float] = []
-        self.vel: list[float] = []
+        self.pos_rows: list[float] = []  # setpoint (4) + velocity setpoint (3) per position tick
 
-    def tick(self, k: int, truth: OdomFields, rotor_speed: Any, rotor_thrust: Any,
-             est: OdomFields, imu: ImuFields, pwm: tuple[int, int, int, int],
-             setpoint: tuple[float, float, float, float] | None,
+    def tick(self, k: int, position: Vec3, velocity: Vec3, quaternion: Quat, omega: Vec3,
+             acceleration: Vec3, rotor_speed: Any, rotor_thrust: Any, est: OdomFields,
+             pwm: tuple[int, int, int, int], setpoint: tuple[float, float, float, float] | None,
              velocity_sp: Any, attitude_sp: Any, rate_sp: Any) -> None:
-        """Append one tick's messages (``setpoint``/``velocity_sp`` on position ticks only)."""
+        """Append one tick's values (``setpoint``/``velocity_sp`` on position ticks only).
+
+        Only what the loop already holds is stored; what can be derived from it (body-frame
+        velocity, IMU specific force, unit conversions) is computed vectorised at flush with
+        the same operations a node uses per message, so the values are bit-identical.
+        """
         self.k.append(k)
-        self.gt += (*truth.position, *truth.orientation, *truth.linear, *truth.angular)
-        self.rot += (*rotor_speed, *rotor_thrust)
-        self.est += (*est.position, *est.orientation, *est.linear, *est.angular)
-        self.imu += (*imu.orientation, *imu.angular_velocity, *imu.linear_acceleration)
-        self.mot += pwm
-        self.att += attitude_sp
-        self.rate += rate_sp
+        self.rows += (*position, *velocity, *quaternion, *omega, *acceleration, *rotor_speed,
+                      *rotor_thrust, *est.position, *est.orientation, *est.linear, *est.angular,
+                      *pwm, *attitude_sp, *rate_sp)
         if setpoint is not None:
             self.kp.append(k)
-            self.sp += setpoint
-            self.vel += velocity_sp
+            self.pos_rows += (*setpoint, *velocity_sp)
         if len(self.k) >= FLUSH_TICKS:
             self.flush()
 
@@ -118,35 +116,38 @@ class TickLog:
         T = self.topics
         frame = T.base_frame
         t = np.asarray(self.k, dtype=np.int64) * self.dt_ns
-        gt = np.asarray(self.gt).reshape(-1, 13)
-        est = np.asarray(self.est).reshape(-1, 13)
-        imu = np.asarray(self.imu).reshape(-1, 10)
-        rot = np.asarray(self.rot).reshape(-1, 8)
-        mot = np.asarray(self.mot, dtype=np.float64).reshape(-1, 4)
-        att = np.asarray(self.att).reshape(-1, 3) * _RAD
+        r = np.asarray(self.rows).reshape(-1, _ROW)
+        pos, vel, quat, omega, acc = r[:, 0:3], r[:, 3:6], r[:, 6:10], r[:, 10:13], r[:, 13:16]
+        rotors = r[:, 16:24]
+        est = r[:, 24:37]
+        mot = r[:, 37:41]
+        att = r[:, 41:44] * _RAD
         att[:, 1] *= -1.0  # legacy (nose-up) pitch → standard ZYX pitch
-        rate = np.asarray(self.rate).reshape(-1, 3) * _RAD
+        rate = r[:, 44:47] * _RAD
         rate[:, 1] *= -1.0
         w = self.writer
         w.write_many(self.ids[T.clock], t, cdr.encode_clock(t))
-        w.write_many(self.ids[T.ground_truth_odom], t, _odom(t, gt, frame))
+        w.write_many(self.ids[T.ground_truth_odom], t, cdr.encode_odometry(
+            t, WORLD_FRAME, frame, position=pos, orientation=_xyzw(quat),
+            linear=truth_linear_many(quat, vel), angular=omega))
         w.write_many(self.ids[T.ground_truth_rotors], t, cdr.encode_joint_state(
-            t, frame, MOTOR_NAMES, position=None, velocity=rot[:, :4], effort=rot[:, 4:]))
-        w.write_many(self.ids[T.odom], t, _odom(t, est, frame))
+            t, frame, MOTOR_NAMES, velocity=rotors[:, :4], effort=rotors[:, 4:]))
+        w.write_many(self.ids[T.odom], t, cdr.encode_odometry(
+            t, WORLD_FRAME, frame, position=est[:, 0:3], orientation=_xyzw(est[:, 3:7]),
+            linear=est[:, 7:10], angular=est[:, 10:13]))
         w.write_many(self.ids[T.imu], t, cdr.encode_imu(
-            t, frame, orientation=_xyzw(imu[:, 0:4]), orientation_covariance=np.zeros(9),
-            angular_velocity=imu[:, 4:7], angular_velocity_covariance=np.zeros(9),
-            linear_acceleration=imu[:, 7:10], linear_acceleration_covariance=np.zeros(9)))
+            t, frame, orientation=_xyzw(est[:, 3:7]), angular_velocity=est[:, 10:13],
+            linear_acceleration=imu_specific_force_many(quat, acc, self.cfg.vehicle.gravity)))
         if self.kp:
             tp = np.asarray(self.kp, dtype=np.int64) * self.dt_ns
-            sp = np.asarray(self.sp).reshape(-1, 4)
+            sp = np.asarray(self.pos_rows).reshape(-1, 7)
             quats = np.array([euler_to_quat(0.0, 0.0, y * _RAD) for y in sp[:, 3]])
             w.write_many(self.ids[T.cmd_position], tp, cdr.encode_pose_stamped(
-                tp, WORLD_FRAME, sp[:, :3], _xyzw(quats)))
+                tp, WORLD_FRAME, sp[:, 0:3], _xyzw(quats)))
             w.write_many(self.ids[T.velocity_setpoint], tp, cdr.encode_vector3_stamped(
-                tp, WORLD_FRAME, np.asarray(self.vel).reshape(-1, 3)))
+                tp, WORLD_FRAME, sp[:, 4:7]))
         w.write_many(self.ids[T.motors], t, cdr.encode_joint_state(
-            t, frame, MOTOR_NAMES, position=None, velocity=None, effort=mot))
+            t, frame, MOTOR_NAMES, effort=mot))
         w.write_many(self.ids[T.attitude_setpoint], t, cdr.encode_vector3_stamped(
             t, WORLD_FRAME, att))
         w.write_many(self.ids[T.rate_setpoint], t, cdr.encode_vector3_stamped(t, frame, rate))
@@ -169,10 +170,3 @@ class TickLog:
 
 def _xyzw(wxyz: np.ndarray) -> np.ndarray:
     return wxyz[:, [1, 2, 3, 0]]
-
-
-def _odom(t: np.ndarray, s: np.ndarray, frame: str) -> np.ndarray:
-    return cdr.encode_odometry(
-        t, WORLD_FRAME, frame, position=s[:, 0:3], orientation=_xyzw(s[:, 3:7]),
-        pose_covariance=np.zeros(36), linear=s[:, 7:10], angular=s[:, 10:13],
-        twist_covariance=np.zeros(36))
