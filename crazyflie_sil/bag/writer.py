@@ -24,6 +24,7 @@ Crash safety: each :meth:`flush` writes complete Chunk records with their Messag
 
 from __future__ import annotations
 
+import copy
 import struct
 import threading
 from collections.abc import Mapping
@@ -132,9 +133,16 @@ class _IndentDumper(yaml.SafeDumper):
 
 
 def _dump(data: object) -> str:
-    return yaml.dump(
-        data, Dumper=_IndentDumper, sort_keys=False, default_flow_style=False, width=4096
-    )
+    # libyaml's emitter is ~20x faster than PyYAML's; a run's metadata is dumped at every
+    # close, which matters for short fast-path flights. Its sequences are not indented
+    # under their key (yaml-cpp style) — equally valid YAML for rosbag2 and every reader.
+    dumper = getattr(yaml, "CSafeDumper", None) or _IndentDumper
+    return yaml.dump(data, Dumper=dumper, sort_keys=False, default_flow_style=False, width=4096)
+
+
+@lru_cache(maxsize=64)
+def _parse_qos(text: str) -> object:
+    return yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
 
 
 DEFAULT_QOS = qos_profile()
@@ -275,7 +283,7 @@ class BagWriter:
             else:
                 hash_ = type_hash or ""
             qos_text = DEFAULT_QOS if qos is None else qos.strip()
-            qos_list = yaml.safe_load(qos_text) if qos_text else []
+            qos_list = copy.deepcopy(_parse_qos(qos_text)) if qos_text else []
             if not isinstance(qos_list, list) or not all(isinstance(q, dict) for q in qos_list):
                 msg = f"qos must be a YAML list of QoS profiles (see qos_profile()), got {qos!r}"
                 raise ValueError(msg)

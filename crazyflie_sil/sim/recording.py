@@ -10,13 +10,13 @@ one block is lost if the process is killed; every normal end closes the bag.
 from __future__ import annotations
 
 import math
+from itertools import chain
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
-from crazyflie_sil import __version__
+from crazyflie_sil import __version__, yamlio
 from crazyflie_sil.bag import cdr
 from crazyflie_sil.bag.writer import BagWriter
 from crazyflie_sil.config import RunConfig
@@ -46,8 +46,8 @@ def run_record_fields(cfg: RunConfig, plan: FlightPlan, phase: str,
         "profile": cfg.profile,
         "plan": plan.name,
         "seed": cfg.seed,
-        "config_yaml": yaml.safe_dump(config, sort_keys=False),
-        "result_yaml": yaml.safe_dump(result, sort_keys=False) if result else "",
+        "config_yaml": yamlio.dump(config),
+        "result_yaml": yamlio.dump(result) if result else "",
     }
 
 
@@ -80,7 +80,7 @@ class TickLog:
 
     def _clear(self) -> None:
         self.k: list[int] = []
-        self.rows: list[float] = []   # _ROW floats per tick, see tick()
+        self.rows: list[tuple] = []   # one tuple of tuples per tick (_ROW floats), see tick()
         self.kp: list[int] = []
         self.pos_rows: list[float] = []  # setpoint (4) + velocity setpoint (3) per position tick
 
@@ -95,9 +95,10 @@ class TickLog:
         the same operations a node uses per message, so the values are bit-identical.
         """
         self.k.append(k)
-        self.rows += (*position, *velocity, *quaternion, *omega, *acceleration, *rotor_speed,
-                      *rotor_thrust, *est.position, *est.orientation, *est.linear, *est.angular,
-                      *pwm, *attitude_sp, *rate_sp)
+        # one append of references; flattened once per block in flush (cheapest measured way)
+        self.rows.append((position, velocity, quaternion, omega, acceleration, rotor_speed,
+                          rotor_thrust, est.position, est.orientation, est.linear, est.angular,
+                          pwm, attitude_sp, rate_sp))
         if setpoint is not None:
             self.kp.append(k)
             self.pos_rows += (*setpoint, *velocity_sp)
@@ -116,7 +117,8 @@ class TickLog:
         T = self.topics
         frame = T.base_frame
         t = np.asarray(self.k, dtype=np.int64) * self.dt_ns
-        r = np.asarray(self.rows).reshape(-1, _ROW)
+        r = np.fromiter(chain.from_iterable(chain.from_iterable(self.rows)), np.float64,
+                        count=len(self.rows) * _ROW).reshape(-1, _ROW)
         pos, vel, quat, omega, acc = r[:, 0:3], r[:, 3:6], r[:, 6:10], r[:, 10:13], r[:, 13:16]
         rotors = r[:, 16:24]
         est = r[:, 24:37]
