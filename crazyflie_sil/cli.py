@@ -36,7 +36,8 @@ def _add_run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-record", action="store_true", help="do not write a bag")
 
 
-def _print_summary(result, out=sys.stdout) -> None:
+def _print_summary(result, out=None) -> None:
+    out = out or sys.stdout
     ft = result.flight_time
     print(f"status: {result.status}" + (f" ({result.reason})" if result.reason else ""),
           file=out)

@@ -1,0 +1,54 @@
+"""``crazyflie-sil fly --fast``: result printed, bag written; bad input refused before flying."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import yaml
+
+from crazyflie_sil.cli import main
+from crazyflie_sil.paths import plan_path
+
+
+def _plan_file(tmp_path, mutate):
+    data = yaml.safe_load(plan_path("A").read_text())
+    mutate(data)
+    p = tmp_path / "plan.yaml"
+    p.write_text(yaml.safe_dump(data))
+    return str(p)
+
+
+def test_fly_fast_plan_b_prints_summary_and_writes_bag(tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(["fly", "--plan", "B", "--fast", "--seed", "2", "--out", str(out)])
+    text = capsys.readouterr().out
+    assert code == 0, text
+    assert "status: complete" in text and "flight time:" in text and "waypoint 5" in text
+    assert f"bag: {out / 'bag'}" in text
+    assert (out / "bag" / "metadata.yaml").is_file()
+    assert json.loads((out / "summary.json").read_text())["status"] == "complete"
+
+
+@pytest.mark.parametrize(
+    ("args", "field"),
+    [
+        (lambda t: ["--plan", _plan_file(t, lambda d: d["waypoints"][1]["position"].__setitem__(
+            0, float("nan")))], "waypoints[1].position[0]"),
+        (lambda t: ["--plan", _plan_file(t, lambda d: d["waypoints"][0].pop("position"))],
+         "waypoints[0].position"),
+        (lambda t: ["--plan", _plan_file(t, lambda d: d["waypoints"][4].__setitem__(
+            "hold", -0.5))], "waypoints[4].hold"),
+        (lambda t: ["--profile", "lab9"], "profile"),
+        (lambda t: ["--set", "posCtlPid.xKpp=2.0"], "posCtlPid.xKpp"),
+        (lambda t: ["--set", "vehicle.mass=-0.1"], "mass"),
+        (lambda t: ["--firmware", "2020.02"], "firmware_variant"),
+    ],
+)
+def test_bad_input_fails_before_flying_naming_the_field(tmp_path, capsys, args, field):
+    out = tmp_path / "run"
+    code = main(["fly", "--fast", "--out", str(out), *args(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert field in err, err
+    assert not out.exists()  # nothing flew, nothing was written
