@@ -34,6 +34,8 @@ def _add_run_args(p: argparse.ArgumentParser) -> None:
                    help="override a parameter: vehicle.mass=0.03, posCtlPid.xKp=2.5, "
                    "sensing.rate_std_deg_s=0, ... (repeatable)")
     p.add_argument("--no-record", action="store_true", help="do not write a bag")
+    p.add_argument("--no-report", action="store_true",
+                   help="do not make the flight report (figures) after recording")
 
 
 def _print_summary(result, out=None) -> None:
@@ -80,7 +82,31 @@ def cmd_fly(args: argparse.Namespace) -> int:
     _print_summary(result)
     if bag is not None:
         (run_dir / "summary.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+        if not args.no_report:
+            from crazyflie_sil.analysis.report import make_report
+
+            metrics = make_report(bag, None, run_dir / "report")
+            print(f"report: {run_dir / 'report'} ({len(metrics['figures'])} figures, "
+                  f"summary.json; `crazyflie-sil report {bag}` to redo it)")
     return 0 if result.status == "complete" else 1
+
+
+def cmd_salvage(args: argparse.Namespace) -> int:
+    from crazyflie_sil.bag.salvage import SalvageError, salvage
+
+    try:
+        rep = salvage(args.bag, args.out)
+    except (SalvageError, FileNotFoundError) as exc:
+        raise ConfigError("BAG", str(exc)) from exc
+    if rep.intact:
+        print(f"{rep.output}: intact, nothing to salvage ({rep.messages} messages)")
+    else:
+        print(f"{rep.output}: recovered {rep.messages} messages in {rep.chunks} chunks, "
+              f"dropped {rep.dropped_bytes} bytes at the end"
+              + (f" ({rep.problem})" if rep.problem else ""))
+    for topic, n in sorted(rep.counts.items()):
+        print(f"  {topic}: {n}")
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -91,6 +117,14 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--fast", action="store_true",
                      help="the in-process fast path (no ROS, same core objects)")
     fly.set_defaults(func=cmd_fly)
+    from crazyflie_sil.analysis.report import add_report_parser
+
+    add_report_parser(sub)
+    salvage = sub.add_parser("salvage", help="recover a bag whose writer was killed (SIGKILL)")
+    salvage.add_argument("bag", type=Path, metavar="DIR", help="the bag directory or its .mcap")
+    salvage.add_argument("--out", type=Path, default=None,
+                         help="write the recovered bag here (default: repair in place)")
+    salvage.set_defaults(func=cmd_salvage)
     return parser
 
 

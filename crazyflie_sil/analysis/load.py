@@ -1,0 +1,460 @@
+"""Bag or real-flight CSV → :class:`FlightData`, typed arrays the metrics and figures use.
+
+Why arrays and not messages: a 60 s run holds ≈300,000 messages, and deserialising them one by
+one (≈10–50 µs each) would take longer than the whole report budget (5 s). Every message of a
+topic has the same byte layout (its strings are constant for the run), so each topic is
+decoded as one ``(N, size)`` byte matrix with a column view per field, like the encoders in
+``bag/cdr.py`` write it.
+
+Where the bytes come from is :func:`crazyflie_sil.analysis.rawbag.read_raw`, one function, so
+the reader can be switched (an indexed one-pass MCAP read; the bag layer's record scanner for
+a file cut short by SIGKILL, which has no footer and no ``metadata.yaml``; rosbags otherwise).
+
+Conventions of the result: times in s of simulated time (bag log time), quaternions ``w, x, y,
+z`` (the project's order, ``model/frames.py``), Odometry twist in the body frame as recorded.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from crazyflie_sil.analysis.rawbag import RawTopic, read_raw
+from crazyflie_sil.errors import ConfigError
+from crazyflie_sil.topics import (
+    JOINT_STATE,
+    ODOMETRY,
+    POSE_STAMPED,
+    RUN_RECORD,
+    STRING,
+    VECTOR3_STAMPED,
+    Topics,
+)
+
+__all__ = [
+    "FlightData",
+    "OdomSeries",
+    "Series",
+    "StatusEvent",
+    "load_bag",
+    "load_csv",
+    "load_flight",
+]
+
+
+# ------------------------------------------------------------------------------------------
+# typed containers
+
+
+@dataclass
+class Series:
+    """Samples ``v`` (N, k) at times ``t`` (N,) in s."""
+
+    t: np.ndarray
+    v: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    @staticmethod
+    def empty(k: int) -> Series:
+        return Series(np.zeros(0), np.zeros((0, k)))
+
+
+@dataclass
+class OdomSeries:
+    """nav_msgs/Odometry as arrays: pose in ``world``, twist in the body frame."""
+
+    t: np.ndarray            # (N,) s
+    position: np.ndarray     # (N, 3) m, world
+    orientation: np.ndarray  # (N, 4) w, x, y, z, body → world
+    linear: np.ndarray       # (N, 3) m/s, body frame (NaN where unknown, e.g. a CSV)
+    angular: np.ndarray      # (N, 3) rad/s, body frame
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+@dataclass(frozen=True)
+class StatusEvent:
+    """One flight_status message (JSON ``{"status","waypoint","of","t"}``)."""
+
+    t: float
+    status: str
+    waypoint: int | None
+    of: int | None
+
+
+@dataclass
+class FlightData:
+    """One flight, from a bag or a CSV; a stream that was not recorded is ``None``."""
+
+    source: Path
+    kind: str                                 # "bag" or "csv"
+    truth: OdomSeries | None = None           # ground_truth/odom
+    estimate: OdomSeries | None = None        # odom (a CSV's stateEstimate goes here)
+    setpoint: Series | None = None            # cmd_position: x, y, z, yaw (rad)
+    motors: Series | None = None              # PWM counts m1..m4
+    rotor_speed: Series | None = None         # rad/s m1..m4
+    rotor_thrust: Series | None = None        # N m1..m4
+    velocity_sp: Series | None = None         # world m/s
+    attitude_sp: Series | None = None         # rad roll, pitch, yaw (ZYX)
+    rate_sp: Series | None = None             # rad/s body
+    status: list[StatusEvent] = field(default_factory=list)
+    run_start: dict[str, Any] | None = None   # RunRecord fields + "config" (parsed YAML)
+    run_end: dict[str, Any] | None = None     # RunRecord fields + "result" (parsed YAML)
+    file_complete: bool = True                # False: MCAP without footer (read up to the cut)
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def complete_bag(self) -> bool:
+        """A bag is complete when its end-of-run record survived (i.e. it was closed)."""
+        return self.kind == "bag" and self.run_end is not None
+
+    @property
+    def position(self) -> OdomSeries | None:
+        """What physically happened: ground truth if recorded, else the estimate."""
+        return self.truth if self.truth is not None and len(self.truth) else self.estimate
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The run's full configuration (``{"run": ..., "plan": ...}``), ``{}`` if unknown."""
+        for rec in (self.run_start, self.run_end):
+            if rec and isinstance(rec.get("config"), dict):
+                return rec["config"]
+        return {}
+
+    @property
+    def plan(self) -> dict[str, Any] | None:
+        plan = self.config.get("plan")
+        return plan if isinstance(plan, dict) and plan.get("waypoints") else None
+
+
+# ------------------------------------------------------------------------------------------
+# vectorised CDR decoding of fixed-layout topics
+
+
+class _Layout:
+    """Offsets of the numeric fields in one CDR message, found by walking its bytes.
+
+    ``checks`` are the offsets of string/sequence lengths: equal across the rows of a batch
+    means equal layout, so one walk serves every message of the same size.
+    """
+
+    def __init__(self, data: bytes) -> None:
+        self.data = data
+        self.pos = 4  # after the encapsulation header; alignment is relative to it
+        self.fields: dict[str, tuple[int, int]] = {}
+        self.checks: list[int] = []
+
+    def _align(self, n: int) -> None:
+        self.pos += (-(self.pos - 4)) % n
+
+    def u32(self) -> int:
+        self._align(4)
+        self.checks.append(self.pos)
+        (value,) = struct.unpack_from("<I", self.data, self.pos)
+        self.pos += 4
+        return value
+
+    def string(self) -> None:
+        n = self.u32()  # (not ``self.pos += self.u32()``: u32 moves pos itself)
+        self.pos += n
+
+    def header(self) -> None:
+        self._align(4)
+        self.pos += 8  # stamp sec, nanosec: times come from the log time
+        self.string()
+
+    def f8(self, name: str, count: int) -> None:
+        self._align(8)
+        self.fields[name] = (self.pos, count)
+        self.pos += 8 * count
+
+    def f8_sequence(self, name: str) -> None:
+        n = self.u32()
+        if n:  # CDR aligns the elements, and an empty sequence has none
+            self.f8(name, n)
+
+
+def _walk(msgtype: str, data: bytes) -> _Layout:
+    lay = _Layout(data)
+    if msgtype == ODOMETRY:
+        lay.header()
+        lay.string()
+        lay.f8("position", 3)
+        lay.f8("orientation", 4)
+        lay.f8("pose_covariance", 36)
+        lay.f8("linear", 3)
+        lay.f8("angular", 3)
+    elif msgtype == POSE_STAMPED:
+        lay.header()
+        lay.f8("position", 3)
+        lay.f8("orientation", 4)
+    elif msgtype == VECTOR3_STAMPED:
+        lay.header()
+        lay.f8("vector", 3)
+    elif msgtype == JOINT_STATE:
+        lay.header()
+        for _ in range(lay.u32()):
+            lay.string()
+        lay.f8_sequence("position")
+        lay.f8_sequence("velocity")
+        lay.f8_sequence("effort")
+    else:
+        msg = f"no array decoder for {msgtype}"
+        raise ValueError(msg)
+    return lay
+
+
+def decode_fixed(raw: RawTopic) -> dict[str, np.ndarray]:
+    """Decode a topic's messages into ``{field: (N, count) float64}``.
+
+    Messages are grouped by size; each group is gathered as one ``(n, size)`` byte matrix,
+    walked once and read as columns. Rows whose string/sequence lengths differ from the
+    walked one (same size by coincidence) are walked again separately, so the result is
+    right for any input.
+    """
+    n = len(raw)
+    result: dict[str, np.ndarray] = {}
+    if n == 0:
+        return result
+    for size in np.unique(raw.sizes):
+        idx = np.nonzero(raw.sizes == size)[0]
+        rows = raw.buf[raw.offsets[idx][:, None] + np.arange(size)]
+        pending = [np.arange(len(idx))]
+        while pending:
+            sel = pending.pop()
+            lay = _walk(raw.msgtype, rows[sel[0]].tobytes())
+            same = np.ones(len(sel), bool)
+            for off in lay.checks:
+                col = rows[sel, off:off + 4]
+                same &= np.all(col == col[0], axis=1)
+            if not same.all():
+                pending.append(sel[~same])
+                sel = sel[same]
+            block = rows[sel]
+            for name, (off, count) in lay.fields.items():
+                vals = np.ascontiguousarray(block[:, off:off + 8 * count]).view("<f8")
+                vals = vals.reshape(len(sel), count)
+                if name not in result:
+                    result[name] = np.full((n, count), np.nan)
+                elif result[name].shape[1] != count:
+                    width = max(count, result[name].shape[1])
+                    grown = np.full((n, width), np.nan)
+                    grown[:, :result[name].shape[1]] = result[name]
+                    result[name] = grown
+                result[name][idx[sel], :count] = vals
+    return result
+
+
+def _string_msg(data: bytes) -> str:
+    (n,) = struct.unpack_from("<I", data, 4)
+    return data[8:8 + n - 1].decode("utf-8", errors="replace")
+
+
+def _quat_wxyz(xyzw: np.ndarray) -> np.ndarray:
+    return xyzw[:, [3, 0, 1, 2]]
+
+
+def _odom(raw: RawTopic) -> OdomSeries:
+    cols = decode_fixed(raw)
+    t = raw.t_ns * 1e-9
+    return OdomSeries(t, cols["position"], _quat_wxyz(cols["orientation"]), cols["linear"],
+                      cols["angular"])
+
+
+def _vector(raw: RawTopic, name: str) -> Series:
+    cols = decode_fixed(raw)
+    t = raw.t_ns * 1e-9
+    return Series(t, cols.get(name, np.zeros((len(t), 0))))
+
+
+def _yaw_of(q_wxyz: np.ndarray) -> np.ndarray:
+    w, x, y, z = q_wxyz.T
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def _run_record(data: bytes) -> dict[str, Any]:
+    from crazyflie_sil.bag.runrecord import decode_run_record
+
+    rec = decode_run_record(data)
+    out: dict[str, Any] = dict(rec.__dict__)
+    for key, src in (("config", rec.config_yaml), ("result", rec.result_yaml)):
+        try:
+            out[key] = yaml.safe_load(src) if src else None
+        except yaml.YAMLError:
+            out[key] = None
+    return out
+
+
+def _find_namespace(names: set[str]) -> str:
+    for name in names:
+        if name.endswith("/ground_truth/odom"):
+            return name[: -len("/ground_truth/odom")].strip("/")
+    for name in names:
+        if name.endswith("/run_record"):
+            return name[: -len("/run_record")].strip("/")
+    return "cf1"
+
+
+#: the topics the report uses (``/clock`` and ``imu`` are the bulk it does not need)
+_SUFFIXES = ("/ground_truth/odom", "/ground_truth/rotors", "/odom", "/cmd_position", "/motors",
+             "/controller/velocity_setpoint", "/controller/attitude_setpoint",
+             "/controller/rate_setpoint", "/flight_status", "/run_record")
+
+
+def _wanted(topic: str) -> bool:
+    return topic.endswith(_SUFFIXES)
+
+
+def load_bag(path: Path | str, arg: str = "BAG") -> FlightData:
+    """Read a recorded run (rosbag2 directory, or its ``.mcap`` file) into arrays.
+
+    ``arg`` names the command-line argument in errors (``BAG`` or ``--compare``).
+    """
+    path = Path(path)
+    if not path.exists():
+        raise ConfigError(arg, f"no such bag: {path}")
+    raw_all, complete, notes = read_raw(path, _wanted, arg=arg)
+    ns = _find_namespace(set(raw_all))
+    tp = Topics(ns)
+    data = FlightData(source=path, kind="bag", file_complete=complete, notes=list(notes))
+
+    def get(name: str, msgtype: str) -> RawTopic | None:
+        raw = raw_all.get(name)
+        if raw is None or not len(raw):
+            return None
+        if raw.msgtype and raw.msgtype != msgtype:
+            data.notes.append(f"{name} has type {raw.msgtype}, expected {msgtype}: ignored")
+            return None
+        raw.msgtype = msgtype
+        return raw
+
+    if (raw := get(tp.ground_truth_odom, ODOMETRY)) is not None:
+        data.truth = _odom(raw)
+    if (raw := get(tp.odom, ODOMETRY)) is not None:
+        data.estimate = _odom(raw)
+    if (raw := get(tp.cmd_position, POSE_STAMPED)) is not None:
+        cols = decode_fixed(raw)
+        yaw = _yaw_of(_quat_wxyz(cols["orientation"]))
+        data.setpoint = Series(raw.t_ns * 1e-9,
+                               np.column_stack([cols["position"], yaw]))
+    if (raw := get(tp.motors, JOINT_STATE)) is not None:
+        data.motors = _vector(raw, "effort")
+    if (raw := get(tp.ground_truth_rotors, JOINT_STATE)) is not None:
+        cols = decode_fixed(raw)
+        t = raw.t_ns * 1e-9
+        if "velocity" in cols:
+            data.rotor_speed = Series(t, cols["velocity"])
+        if "effort" in cols:
+            data.rotor_thrust = Series(t, cols["effort"])
+    for attr, name in (("velocity_sp", tp.velocity_setpoint),
+                       ("attitude_sp", tp.attitude_setpoint), ("rate_sp", tp.rate_setpoint)):
+        if (raw := get(name, VECTOR3_STAMPED)) is not None:
+            setattr(data, attr, _vector(raw, "vector"))
+    if (raw := get(tp.flight_status, STRING)) is not None:
+        import json
+
+        for t_ns, msg in zip(raw.t_ns.tolist(), raw.messages(), strict=True):
+            text = _string_msg(msg)
+            try:
+                obj = json.loads(text)
+            except ValueError:
+                obj = {"status": text}
+            data.status.append(StatusEvent(t_ns * 1e-9, str(obj.get("status", "")),
+                                           obj.get("waypoint"), obj.get("of")))
+    if (raw := get(tp.run_record, RUN_RECORD)) is not None:
+        for msg in raw.messages():
+            try:
+                rec = _run_record(msg)
+            except (ValueError, struct.error, UnicodeDecodeError) as exc:
+                data.notes.append(f"unreadable run record: {exc}")
+                continue
+            if rec["phase"] == "start":
+                data.run_start = rec
+            elif rec["phase"] == "end":
+                data.run_end = rec
+    if data.position is None:
+        raise ConfigError(arg, f"{path} has neither {tp.ground_truth_odom} nor {tp.odom}: "
+                          "nothing to report")
+    if data.run_end is None:
+        data.notes.append("no end-of-run record: the bag is incomplete (truncated or "
+                          "salvaged); times are recomputed from the recorded streams")
+    return data
+
+
+# ------------------------------------------------------------------------------------------
+# real-flight CSV
+
+CSV_COLUMNS = ("t", "x", "y", "z")
+
+
+def load_csv(path: Path | str) -> FlightData:
+    """A real flight logged with cflib: columns ``t, x, y, z`` (s, m), optional ``yaw`` (deg).
+
+    ``stateEstimate.x`` etc. are accepted as column names too (cflib's log variable names).
+    Errors name the problem: a missing column, a non-numeric cell, a time that does not
+    strictly increase.
+    """
+    path = Path(path)
+    src = str(path)
+    if not path.is_file():
+        raise ConfigError("--compare", f"no such file: {path}")
+    with path.open(newline="") as fh:
+        rows = list(csv.reader(fh))
+    rows = [r for r in rows if r and any(c.strip() for c in r) and not r[0].startswith("#")]
+    if not rows:
+        raise ConfigError("columns", "empty file: expected a header t, x, y, z", src)
+    # cflib's log variable names are accepted; its ``timestamp`` (ms) is not, on purpose:
+    # the time column must be ``t`` in seconds, so a unit is never guessed
+    header = [c.strip().removeprefix("stateEstimate.").lower() for c in rows[0]]
+    missing = [c for c in CSV_COLUMNS if c not in header]
+    if missing:
+        raise ConfigError(missing[0], f"missing column {missing[0]!r} (the file has "
+                          f"{', '.join(header) or 'no columns'}; need t, x, y, z, optional yaw)",
+                          src)
+    names = [*CSV_COLUMNS] + (["yaw"] if "yaw" in header else [])
+    cols = {c: header.index(c) for c in names}
+    values = np.empty((len(rows) - 1, len(names)))
+    for i, row in enumerate(rows[1:]):
+        for j, name in enumerate(names):
+            k = cols[name]
+            try:
+                values[i, j] = float(row[k])
+            except (IndexError, ValueError):
+                cell = row[k] if k < len(row) else "<missing>"
+                raise ConfigError(name, f"row {i + 2}: not a number: {cell!r}", src) from None
+            if not math.isfinite(values[i, j]):
+                raise ConfigError(name, f"row {i + 2}: not finite: {row[k]!r}", src)
+    if len(values) < 2:
+        raise ConfigError("t", f"need at least 2 samples, got {len(values)}", src)
+    t = values[:, 0]
+    bad = np.nonzero(np.diff(t) <= 0)[0]
+    if bad.size:
+        i = int(bad[0])
+        raise ConfigError("t", f"time is not strictly increasing: row {i + 3} has t = "
+                          f"{t[i + 1]:g} s after t = {t[i]:g} s", src)
+    pos = values[:, 1:4]
+    yaw = np.deg2rad(values[:, 4]) if "yaw" in names else np.zeros(len(t))
+    quat = np.column_stack([np.cos(yaw / 2), np.zeros_like(yaw), np.zeros_like(yaw),
+                            np.sin(yaw / 2)])
+    nan3 = np.full((len(t), 3), np.nan)
+    est = OdomSeries(t.copy(), pos, quat, nan3, nan3.copy())
+    return FlightData(source=path, kind="csv", estimate=est,
+                      notes=[] if "yaw" in names else ["CSV has no yaw column"])
+
+
+def load_flight(path: Path | str, arg: str = "BAG") -> FlightData:
+    """A bag (directory or ``.mcap``) or a real-flight ``.csv``, chosen by what ``path`` is."""
+    path = Path(path)
+    if path.suffix.lower() == ".csv":
+        return load_csv(path)
+    return load_bag(path, arg)
