@@ -8,6 +8,7 @@ The lookup is pure Python: ``ament_index_python`` is tried only if it imports.
 
 from __future__ import annotations
 
+import sys
 from functools import cache
 from pathlib import Path
 
@@ -26,6 +27,11 @@ def share_dir() -> Path:
         return Path(get_package_share_directory(PACKAGE))
     except Exception:  # noqa: BLE001 - no ament index, or the package is not in it
         pass
+    # `pip install .` puts data_files under the environment's prefix even when
+    # AMENT_PREFIX_PATH does not name it
+    prefixed = Path(sys.prefix) / "share" / PACKAGE
+    if (prefixed / "config" / "profiles").is_dir():
+        return prefixed
     raise FileNotFoundError(
         f"cannot find {PACKAGE}'s config/: not in the source tree ({_SOURCE_ROOT}) "
         "and not in the ament index (AMENT_PREFIX_PATH)"
