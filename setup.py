@@ -48,7 +48,8 @@ setup(
         "scipy>=1.10",
         *ROS_WHEELS,
     ],
-    extras_require={"test": ["pytest>=7", "ruff>=0.4"]},
+    extras_require={"test": ["pytest>=7", "ruff>=0.4", "colcon-common-extensions",
+                             "colcon-ros"]},
     zip_safe=True,
     maintainer="crazyflie_sil maintainers",
     maintainer_email="maintainers@example.com",
@@ -57,6 +58,7 @@ setup(
     entry_points={
         "console_scripts": [
             "crazyflie-sil = crazyflie_sil.cli:main",
+            *(f"{name} = crazyflie_sil.nodes.{name}:main" for name in NODES),
         ],
     },
 )
