@@ -10,7 +10,7 @@ one block is lost if the process is killed; every normal end closes the bag.
 from __future__ import annotations
 
 import math
-from itertools import chain
+import struct
 from pathlib import Path
 from typing import Any
 
@@ -30,8 +30,10 @@ from crazyflie_sil.sensing.estimator import (
 from crazyflie_sil.sim.timing import stamp_ns
 from crazyflie_sil.topics import MOTOR_NAMES, WORLD_FRAME, Topics
 
-FLUSH_TICKS = 250
-_ROW = 47  # floats per tick in TickLog.rows
+FLUSH_TICKS = 500  # 1 s of sim time: at most that is lost on SIGKILL (design.md §6)
+_ROW = 47  # floats per tick in TickLog._buf
+_ROW_BYTES = 8 * _ROW
+_PACK = struct.Struct(f"<{_ROW}d").pack_into
 _RAD = math.pi / 180.0
 
 
@@ -73,6 +75,7 @@ class TickLog:
         self.path = Path(out)
         self.ids = {name: self.writer.add_topic(name, msgtype)
                     for name, msgtype in self.topics.all().items()}
+        self._buf = bytearray(FLUSH_TICKS * _ROW_BYTES)
         self._clear()
         self._closed = False
         self.writer.write(self.ids[self.topics.run_record], 0,
@@ -80,7 +83,7 @@ class TickLog:
 
     def _clear(self) -> None:
         self.k: list[int] = []
-        self.rows: list[tuple] = []   # one tuple of tuples per tick (_ROW floats), see tick()
+        self._off = 0  # bytes used in self._buf
         self.kp: list[int] = []
         self.pos_rows: list[float] = []  # setpoint (4) + velocity setpoint (3) per position tick
 
@@ -95,10 +98,12 @@ class TickLog:
         the same operations a node uses per message, so the values are bit-identical.
         """
         self.k.append(k)
-        # one append of references; flattened once per block in flush (cheapest measured way)
-        self.rows.append((position, velocity, quaternion, omega, acceleration, rotor_speed,
-                          rotor_thrust, est.position, est.orientation, est.linear, est.angular,
-                          pwm, attitude_sp, rate_sp))
+        # packed straight into a preallocated buffer: the cheapest way measured (≈1.6 µs for
+        # the 47 floats, vs ≈2.7 µs for lists flattened at flush)
+        _PACK(self._buf, self._off, *position, *velocity, *quaternion, *omega, *acceleration,
+              *rotor_speed, *rotor_thrust, *est.position, *est.orientation, *est.linear,
+              *est.angular, *pwm, *attitude_sp, *rate_sp)
+        self._off += _ROW_BYTES
         if setpoint is not None:
             self.kp.append(k)
             self.pos_rows += (*setpoint, *velocity_sp)
@@ -117,8 +122,7 @@ class TickLog:
         T = self.topics
         frame = T.base_frame
         t = np.asarray(self.k, dtype=np.int64) * self.dt_ns
-        r = np.fromiter(chain.from_iterable(chain.from_iterable(self.rows)), np.float64,
-                        count=len(self.rows) * _ROW).reshape(-1, _ROW)
+        r = np.frombuffer(self._buf, np.float64, count=len(self.k) * _ROW).reshape(-1, _ROW)
         pos, vel, quat, omega, acc = r[:, 0:3], r[:, 3:6], r[:, 6:10], r[:, 10:13], r[:, 13:16]
         rotors = r[:, 16:24]
         est = r[:, 24:37]
