@@ -120,6 +120,10 @@ def build_parser() -> argparse.ArgumentParser:
     from crazyflie_sil.analysis.report import add_report_parser
 
     add_report_parser(sub)
+    from crazyflie_sil.tuning import add_sweep_parser, add_tune_parser
+
+    add_sweep_parser(sub)
+    add_tune_parser(sub)
     salvage = sub.add_parser("salvage", help="recover a bag whose writer was killed (SIGKILL)")
     salvage.add_argument("bag", type=Path, metavar="DIR", help="the bag directory or its .mcap")
     salvage.add_argument("--out", type=Path, default=None,

@@ -1,0 +1,102 @@
+"""Batch fast path: many independent flights of one plan stepped together (tuning, sweeps).
+
+:func:`run_batch` is the entry point. Each flight has its own firmware parameters and noise
+seed; plan, vehicle profile and firmware variant are shared. Every flight's summary equals
+what the single-drone fast path gives for it::
+
+    run_batch(cfg, plan, params, seeds)[i]  ⊇  run_fast(load_config(cfg.profile,
+        cfg.firmware_variant, seeds[i], overrides=params[i], plan_gains=plan.gains),
+        plan, None, record=False).to_dict()     (status, reason, flight_time, waypoints,
+                                                 ticks, sim_time; exactly)
+
+plus per-flight sweep metrics (``overshoot`` per waypoint, ``max_overshoot``,
+``max_tilt_deg``, ``crash_reason``) and the inputs (``seed``, ``params``).
+
+Three ways to fly a batch, all returning the same dicts (tested):
+
+* :class:`~.engine.BatchEngine` — numpy over the flights, in this process;
+* :mod:`.pool` — the same engine in persistent worker processes, one slice of the flights
+  each (the default from 32 flights per core on), which uses every core and, because a
+  worker can start numpy without its AVX-512 SVML kernels, gets the C library's exact
+  ``atan2``/``asin`` at C speed (:mod:`.trig`);
+* :mod:`.scalar` — one flight after the other on the core objects, for fewer than
+  :data:`SCALAR_BELOW` flights, where numpy's per-call overhead does not pay.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from crazyflie_sil.config import RunConfig
+from crazyflie_sil.flight.plan import FlightPlan
+
+from .engine import BatchEngine, ProgressFn, check_seeds, flight_params
+
+__all__ = ["SCALAR_BELOW", "BatchEngine", "auto_workers", "flight_params", "run_batch"]
+
+MIN_FLIGHTS_PER_WORKER = 32
+"""Below this a worker's start-up and the per-tick numpy overhead outweigh the parallelism."""
+SCALAR_BELOW = 12
+"""Fewer flights than this fly one by one on the scalar core (:mod:`.scalar`): the
+vectorised engine's fixed ~250 µs of numpy calls per tick costs more than ~25 µs per
+flight-tick of scalar Python there."""
+
+
+def auto_workers(n_flights: int) -> int:
+    """Worker processes for a batch of ``n_flights`` when the caller does not say (0 = in
+    this process): one per core, at most 8, each with at least
+    :data:`MIN_FLIGHTS_PER_WORKER` flights."""
+    cpus = os.cpu_count() or 1
+    return min(cpus, 8, n_flights // MIN_FLIGHTS_PER_WORKER)
+
+
+def run_batch(cfg: RunConfig, plan: FlightPlan, params: Sequence[Mapping[str, float]],
+              seeds: Sequence[int], *, workers: int | None = None,
+              progress: ProgressFn | None = None, chunk: int = 256,
+              engine: str = "auto") -> list[dict[str, Any]]:
+    """Fly ``len(seeds)`` flights of ``plan``; return one summary dict per flight, in order.
+
+    ``cfg`` fixes profile, vehicle, sensing, firmware variant and gyro filter for the whole
+    batch (its ``seed`` is ignored); ``params[i]`` overrides firmware parameters of flight i
+    on top of the plan's gains and ``cfg.firmware_params``; ``seeds[i]`` is its noise seed.
+    ``workers``: processes to spread the flights over (``None`` = :func:`auto_workers`,
+    0 = in this process). ``progress(done, total, tick)`` is called now and then.
+    ``engine``: ``"vector"`` (numpy over the flights), ``"scalar"`` (one flight after the
+    other on the core objects) or ``"auto"`` (scalar below :data:`SCALAR_BELOW` flights);
+    both give the same dicts.
+    Raises :class:`~crazyflie_sil.errors.ConfigError` for a bad parameter or seed.
+    """
+    if engine not in ("auto", "vector", "scalar"):
+        raise ValueError(f"engine: must be 'auto', 'vector' or 'scalar', got {engine!r}")
+    if len(params) != len(seeds):
+        from crazyflie_sil.errors import ConfigError
+
+        raise ConfigError("seeds", f"{len(seeds)} seeds for {len(params)} parameter sets")
+    check_seeds(seeds)
+    seeds = [int(s) for s in seeds]
+    params = [dict(p) for p in params]
+    for p in params:  # validate here, so that a bad name is a ConfigError, not a worker crash
+        flight_params(cfg, plan, p)
+    if not seeds:
+        return []
+    if engine == "scalar" or (engine == "auto" and len(seeds) < SCALAR_BELOW):
+        from .scalar import run_scalar
+
+        out = run_scalar(cfg, plan, params, seeds)
+        if progress is not None:
+            progress(len(seeds), len(seeds), max(r["ticks"] for r in out) - 1)
+        return out
+    n_workers = auto_workers(len(seeds)) if workers is None else int(workers)
+    if n_workers <= 0:
+        engine = BatchEngine(cfg, plan, params, seeds, chunk=chunk)
+        return engine.run(progress)
+    from .pool import get_pool, shutdown_pool
+
+    pool = get_pool(n_workers)
+    try:
+        return pool.run(cfg, plan, params, seeds, chunk=chunk, progress=progress)
+    except BaseException:
+        shutdown_pool()  # a half-finished job would leave stale replies in the pipes
+        raise
