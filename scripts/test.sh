@@ -4,4 +4,5 @@ set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/bootstrap.sh"
 cd "$ROOT"
 ruff check crazyflie_sil test bench
-exec python -m pytest -q "$@" test
+# a hung test fails the run within 30 min instead of eating all of CI's 90
+exec timeout --signal=INT --kill-after=60 1800 python -m pytest -q "$@" test
