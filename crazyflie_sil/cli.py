@@ -67,18 +67,21 @@ def cmd_fly(args: argparse.Namespace) -> int:
     plan = load_plan(args.plan, base.vehicle.bbox_xy, base.vehicle.bbox_z)
     cfg = load_config(args.profile, args.firmware, args.seed, overrides, plan.gains)
     run_dir = args.out or _default_run_dir(args.plan)
-    if not args.fast:
-        print("crazyflie-sil fly: the ROS node graph is not available yet; use --fast",
-              file=sys.stderr)
-        return 2
-    from crazyflie_sil.sim.fast import run_fast
-
     bag = None if args.no_record else run_dir / "bag"
     if bag is not None and bag.exists():
         raise ConfigError("--out", f"{bag} already exists; choose another run directory")
     if bag is not None:
         run_dir.mkdir(parents=True, exist_ok=True)
-    result = run_fast(cfg, plan, bag, record=not args.no_record)
+    if args.fast:
+        from crazyflie_sil.sim.fast import run_fast
+
+        result = run_fast(cfg, plan, bag, record=not args.no_record)
+    else:
+        from crazyflie_sil.launch import run_graph
+
+        result = run_graph(cfg, plan, bag, mode="inprocess" if args.inprocess else "multiprocess",
+                           real_time_factor=args.real_time_factor, executor=args.executor,
+                           dds=args.dds, timeout_s=args.timeout)
     _print_summary(result)
     if bag is not None:
         (run_dir / "summary.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
@@ -114,8 +117,22 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     fly = sub.add_parser("fly", help="fly a flight plan and record it")
     _add_run_args(fly)
-    fly.add_argument("--fast", action="store_true",
+    how = fly.add_mutually_exclusive_group()
+    how.add_argument("--fast", action="store_true",
                      help="the in-process fast path (no ROS, same core objects)")
+    how.add_argument("--inprocess", action="store_true",
+                     help="the five ROS nodes in this process on one executor "
+                     "(default: five processes)")
+    fly.add_argument("--real-time-factor", type=float, default=0.0, metavar="R",
+                     help="pace the plant: 0 = as fast as possible (default), 1 = wall clock")
+    fly.add_argument("--executor", choices=("events", "single"), default="events",
+                     help="rclpy executor of the nodes (default: the EventsExecutor)")
+    fly.add_argument("--dds", choices=("local", "system"), default="local",
+                     help="local (default): the shipped Fast DDS profile, loopback and shared "
+                     "memory only; system: leave the DDS environment to the user")
+    fly.add_argument("--timeout", type=float, default=10.0, metavar="S",
+                     help="wall-clock seconds without an expected message before the run ends "
+                     "naming the missing topic (default 10)")
     fly.set_defaults(func=cmd_fly)
     from crazyflie_sil.analysis.report import add_report_parser
 
@@ -138,6 +155,13 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except ConfigError as exc:
+        print(f"crazyflie-sil: error: {exc}", file=sys.stderr)
+        return 2
+    except RuntimeError as exc:
+        from crazyflie_sil.launch import GraphError
+
+        if not isinstance(exc, GraphError):
+            raise
         print(f"crazyflie-sil: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -16,6 +16,9 @@
       <transport_descriptor>
         <transport_id>cf_sil_udp_loopback</transport_id>
         <type>UDPv4</type>
+        <!-- unicast discovery probes this many participant ports per peer: the default (4)
+             leaves the 5th and later participants of a host undiscovered -->
+        <maxInitialPeersRange>32</maxInitialPeersRange>
         <interfaceWhiteList>
           <address>127.0.0.1</address>
         </interfaceWhiteList>

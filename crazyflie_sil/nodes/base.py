@@ -1,0 +1,419 @@
+"""What every node of the graph shares: publishing with a start gate, wall-clock house-keeping,
+the end of the run, and the ``main()`` that runs one node in its own process.
+
+Why a start gate: DDS discovery is asynchronous, and a reliable volatile topic delivers a
+message only if *both* ends had matched each other before it was published — the writer
+sends only to readers it knows, and a reader drops what was published before it knew the
+writer. A message lost that way would stall the lockstep or break "counts in the bag =
+counts published". So each node declares how many readers each of its publishers needs (its
+consumers in design.md §4, plus the recorder when ``record`` is true) and how many writers
+each of its inputs needs, checks both ends of its own topics, and then announces itself on
+the latched ``graph/ready``; the plant publishes t_0 only when every node of the run has
+announced itself, and re-sends t_0 slowly until the first command comes back (§5.1). After
+the start nothing is checked per message.
+
+Why wall-clock timers only: the loops are driven by stamped messages (§5.7); timers run on
+the steady clock for house-keeping (re-sending t_0, the input timeout, flushing the bag) and
+take no ``TimerInfo`` argument (design.md §8 pitfall).
+"""
+
+import argparse
+import json
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.context import Context
+from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.publisher import Publisher
+from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
+from rclpy.utilities import remove_ros_args
+from std_msgs.msg import String
+
+from crazyflie_sil.errors import ConfigError
+from crazyflie_sil.nodes import wire
+
+DEFAULT_NAMESPACE = "cf1"
+HOUSEKEEPING_PERIOD_S = 0.02
+RESULT_PREFIX = "CRAZYFLIE_SIL_NODE "
+"""Prefix of the one JSON line a node process prints on stdout when it exits (the launcher
+reads it: published counts, the plant's end status, the commander's result)."""
+
+
+class PublishBlocked(RuntimeError):
+    """A keep-all publisher stayed blocked: one of its readers takes no more messages."""
+
+    def __init__(self, topic: str, seconds: float) -> None:
+        self.topic = topic
+        super().__init__(f"publishing {topic} blocked for {seconds:g} s (wall clock): a reader "
+                         "of it takes no messages (was the recorder killed?)")
+
+
+class RawPublisher:
+    """A publisher of raw CDR bytes with its own count, for the per-tick hot path.
+
+    It calls the rclpy publisher's bound ``publish_raw`` directly (what ``Publisher.publish``
+    does for ``bytes`` after a type check and a context manager: ~1 µs saved per message,
+    a dozen messages per tick). A keep-all writer whose reader lags blocks for up to 100 ms
+    and then fails: that is back-pressure from the recorder, so a failed publish is retried.
+    """
+
+    __slots__ = ("pub", "topic", "count", "_raw", "block_timeout_s")
+
+    def __init__(self, pub: Publisher, block_timeout_s: float = 10.0) -> None:
+        self.pub = pub
+        self.topic = pub.topic_name
+        self.count = 0
+        self.block_timeout_s = block_timeout_s
+        raw = getattr(pub, "_Publisher__publisher", None)
+        self._raw = raw.publish_raw if raw is not None else pub.publish
+
+    def send(self, data: bytes) -> None:
+        try:
+            self._raw(data)
+        except _rclpy.RCLError:
+            deadline = time.monotonic() + self.block_timeout_s
+            while True:
+                try:
+                    self.pub.publish(data)
+                    break
+                except _rclpy.RCLError as exc:
+                    if time.monotonic() > deadline:
+                        raise PublishBlocked(self.topic, self.block_timeout_s) from exc
+        self.count += 1
+
+    def send_text(self, text: str) -> None:
+        """std_msgs/String (rare: status topics), through the typed path."""
+        self.pub.publish(String(data=text))
+        self.count += 1
+
+
+class SimNode(Node):
+    """Base of the five nodes: a thin adapter around one core object."""
+
+    NODE_NAME = "sim_node"
+
+    def __init__(self, node_name: str | None = None, **node_kwargs: Any) -> None:
+        node_kwargs.setdefault("namespace", DEFAULT_NAMESPACE)
+        super().__init__(node_name or self.NODE_NAME, **node_kwargs)
+        self._finished = False
+        self.on_finished: Callable[[], None] | None = None
+        self.exit_code = 0
+        self.error = ""
+        self._outputs: list[RawPublisher] = []
+        self._required: list[tuple[Publisher, int, str]] = []
+        self._inputs: list[tuple[Any, int, str]] = []
+        self._gate_open = False
+        self._ready_pub: Publisher | None = None
+        self._ready_timer: Any = None
+        ns = self.get_namespace().strip("/")
+        self.base_frame = f"{ns}/base_link" if ns else "base_link"
+        self.enc = wire.encoders(self.base_frame)
+        self.run_end: dict[str, Any] | None = None
+        self._created = time.monotonic()
+        self._timer_clock = Clock(clock_type=ClockType.STEADY_TIME)
+
+    @property
+    def finished(self) -> bool:
+        """True once this node is done with the run (the spin loop then stops)."""
+        return self._finished
+
+    @finished.setter
+    def finished(self, value: bool) -> None:
+        self._finished = value
+        if value and self.on_finished is not None:
+            self.on_finished()
+
+    # -- publishing ---------------------------------------------------------------------
+    def stream_publisher(self, msg_type: Any, topic: str, consumers: int,
+                         record: bool) -> "RawPublisher":
+        """A reliable keep-all publisher that needs ``consumers`` (+1 recorder) readers."""
+        pub = RawPublisher(self.create_publisher(msg_type, topic, wire.STREAM_QOS),
+                           getattr(self, "timeout_s", 10.0))
+        self._outputs.append(pub)
+        need = consumers + (1 if record else 0)
+        if need:
+            self._required.append((pub.pub, need, pub.topic))
+        return pub
+
+    def latched_publisher(self, topic: str) -> "RawPublisher":
+        pub = RawPublisher(self.create_publisher(String, topic, wire.LATCHED_QOS))
+        self._outputs.append(pub)
+        return pub
+
+    @property
+    def published(self) -> dict[str, int]:
+        """Messages published per topic (fully qualified names)."""
+        return {p.topic: p.count for p in self._outputs}
+
+    def stream_subscription(self, msg_type: Any, topic: str, callback: Callable[[bytes], None],
+                            writers: int = 1) -> Any:
+        """A raw, reliable keep-all subscription that needs ``writers`` matched publishers
+        before this node reports ready (0: optional input)."""
+        sub = self.create_subscription(msg_type, topic, callback, wire.STREAM_QOS, raw=True)
+        if writers:
+            self._inputs.append((sub, writers, sub.topic_name))
+        return sub
+
+    def gate_open(self) -> bool:
+        """True once both ends of every handshake are matched (then it stays True).
+
+        Both: a reliable volatile writer delivers only to readers it has matched, *and* a
+        reader drops what was published before it matched the writer. Each node checks its
+        own writers (readers matched) and its own readers (writers matched); on opening it
+        announces itself on ``graph/ready``, and the plant starts only when every node of the
+        run has done so.
+        """
+        if not self._gate_open:
+            self._gate_open = (
+                all(p.get_subscription_count() >= n for p, n, _ in self._required)
+                and all(s.get_publisher_count() >= n for s, n, _ in self._inputs))
+            if self._gate_open and self._ready_pub is not None:
+                self._ready_pub.publish(String(data=wire.dumps(
+                    {"role": self.NODE_NAME, "node": self.get_fully_qualified_name()})))
+                if self._ready_timer is not None:
+                    self._ready_timer.cancel()
+        return self._gate_open
+
+    def announce_ready(self) -> None:
+        """Publish on ``graph/ready`` (latched) when the gate opens; check it until then."""
+        self._ready_pub = self.create_publisher(String, wire.READY, wire.LATCHED_QOS)
+        self._ready_timer = self.steady_timer(HOUSEKEEPING_PERIOD_S, self.gate_open)
+
+    def unmatched(self) -> list[str]:
+        """Topics still short of readers or writers, for the message of a start-up timeout."""
+        return ([f"{name} ({p.get_subscription_count()}/{n} readers)"
+                 for p, n, name in self._required if p.get_subscription_count() < n]
+                + [f"{name} ({s.get_publisher_count()}/{n} writers)"
+                   for s, n, name in self._inputs if s.get_publisher_count() < n])
+
+    def send_json(self, pub: "RawPublisher", data: dict[str, Any]) -> None:
+        pub.send_text(wire.dumps(data))
+
+    # -- house-keeping --------------------------------------------------------------------
+    def steady_timer(self, period_s: float, callback: Callable[[], None]) -> Any:
+        """A wall-clock (steady) timer: never sim time, so a clock jump cannot skip it."""
+        return self.create_timer(period_s, callback, clock=self._timer_clock)
+
+    def fail(self, message: str, code: int = 1) -> None:
+        """End this node with an error the user can act on (it names the missing topic)."""
+        if not self.finished:
+            self.get_logger().error(message)
+            self.error = message
+            self.exit_code = code
+            self.finished = True
+
+    def request_stop(self, reason: str) -> None:
+        """Ctrl-C / SIGTERM (or the in-process launcher): end soon and cleanly."""
+        self.finished = True
+
+    def on_blocked(self, exc: PublishBlocked) -> None:
+        """A publisher of this node stayed blocked (see :class:`PublishBlocked`)."""
+        self.fail(str(exc))
+
+    def owns(self, topic: str) -> bool:
+        return any(o.topic == topic for o in self._outputs)
+
+    def linger(self, timeout_s: float = 2.0) -> None:
+        """Before exiting: wait until the recorder has our messages, at most ``timeout_s``.
+
+        Done when every output is acknowledged, or its reader count dropped below what it
+        needed — the recorder leaves first, as soon as it has everything it expects — or it
+        has no reader left. (Acknowledgements come with DDS heartbeats, lazily; the recorder
+        leaving is the quick signal.)
+        """
+        from rclpy.duration import Duration
+
+        if not getattr(self, "record", False):
+            return
+        need = {id(p): n for p, n, _ in self._required}
+        now = Duration(seconds=0)
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            gone = any(p.get_subscription_count() < n for p, n, _ in self._required)
+            if all((gone or o.pub.get_subscription_count() == 0) if id(o.pub) not in need
+                   else o.pub.get_subscription_count() < need[id(o.pub)]
+                   or o.pub.wait_for_all_acked(now) for o in self._outputs):
+                return
+            time.sleep(0.01)
+
+    def close(self) -> None:
+        """Release files etc.; safe to call twice (the recorder closes its bag here)."""
+
+    def report(self) -> dict[str, Any]:
+        """What the process prints on exit (and the in-process launcher reads directly)."""
+        return {"node": self.get_name(), "namespace": self.get_namespace(),
+                "exit_code": self.exit_code, "error": self.error,
+                "published": dict(self.published)}
+
+    # -- helpers --------------------------------------------------------------------------
+    def subscribe_plant_status(self) -> None:
+        """The plant's latched run state: every other node ends when the plant has ended."""
+        self.create_subscription(String, wire.PLANT_STATUS, self._on_plant_status,
+                                 wire.LATCHED_QOS)
+
+    def _on_plant_status(self, msg: String) -> None:
+        try:
+            status = json.loads(msg.data)
+        except ValueError:
+            return
+        if status.get("state") == "ended" and self.run_end is None:
+            self.run_end = status
+            self.on_run_end(status)
+
+    def on_run_end(self, status: dict[str, Any]) -> None:
+        """The plant has ended the run; by default this node is done too."""
+        self.finished = True
+
+
+def make_executor(kind: str, context: Context) -> Executor:
+    """``events`` (rclpy.experimental.EventsExecutor, ~5× faster) or ``single``."""
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor(context=context)
+    if kind == "single":
+        return SingleThreadedExecutor(context=context)
+    raise ConfigError("executor", f"must be 'events' or 'single', got {kind!r}")
+
+
+class Signals:
+    """SIGINT/SIGTERM → a flag, and a wake-up of the spinning executor (main thread only).
+
+    Why the wake-up: ``EventsExecutor.spin_until_future_complete(timeout_sec=…)`` does not
+    return on its timeout while events keep arriving (a running flight), so a flag checked
+    between spins would only be seen at the end of the run. The handler completes the
+    future being spun on instead.
+    """
+
+    def __init__(self) -> None:
+        self.caught: list[int] = []
+        self.wake: Callable[[], None] | None = None
+        self._old: dict[int, Any] = {}
+
+    def __enter__(self) -> "Signals":
+        if threading.current_thread() is threading.main_thread():
+            for s in (signal.SIGINT, signal.SIGTERM):
+                self._old[s] = signal.signal(s, self._on)
+        return self
+
+    def _on(self, signum: int, _frame: object) -> None:
+        self.caught.append(signum)
+        if self.wake is not None:
+            self.wake()
+
+    def __exit__(self, *exc: object) -> None:
+        for s, h in self._old.items():
+            signal.signal(s, h)
+        self._old.clear()
+
+    @property
+    def name(self) -> str:
+        return signal.Signals(self.caught[0]).name if self.caught else ""
+
+
+def spin_until(executor: Executor, nodes: Sequence[SimNode], signals: Signals,
+               after_end_s: float | None = None) -> None:
+    """Spin until every node is finished; a caught signal asks each node to stop.
+
+    ``spin_until_future_complete`` keeps the event loop in C++ between callbacks
+    (``spin_once`` per event costs a Python round trip each); the future completes when the
+    last node finishes or a signal arrives. ``after_end_s``: once the plant (by convention
+    ``nodes[-1]``) has finished, wait at most that long for the others.
+    """
+    stopping = False
+    ended_at: float | None = None
+    try:
+        while not all(n.finished for n in nodes):
+            if signals.caught and not stopping:
+                stopping = True
+                for n in nodes:
+                    n.request_stop(signals.name)
+                continue
+            wake = Future()
+
+            def complete(w: Future = wake) -> None:
+                if not w.done():
+                    w.set_result(True)
+
+            def check(w: Future = wake) -> None:
+                if all(n.finished for n in nodes):
+                    complete(w)
+
+            for n in nodes:
+                n.on_finished = check
+            signals.wake = complete
+            if signals.caught and not stopping:
+                continue  # a signal arrived while the future was being set up
+            try:
+                executor.spin_until_future_complete(wake, timeout_sec=0.1)
+            except PublishBlocked as exc:
+                owner = next((n for n in nodes if n.owns(exc.topic)), nodes[-1])
+                owner.on_blocked(exc)
+            if after_end_s is not None and nodes[-1].finished:
+                if ended_at is None:
+                    ended_at = time.monotonic()
+                elif time.monotonic() - ended_at > after_end_s:
+                    break  # a node that never saw the end: stop waiting for it
+    finally:
+        signals.wake = None
+        for n in nodes:
+            n.on_finished = None
+
+
+def main_for(node_cls: type[SimNode], argv: Sequence[str] | None = None) -> int:
+    """Run one node in this process until the run ends; the body of every node's ``main()``.
+
+    rclpy's own signal handlers are off (design.md §8): SIGINT/SIGTERM set a flag and wake
+    the spin loop (:class:`Signals`), which asks the node to stop; files are closed in
+    ``finally``, and one JSON line with the node's report goes to stdout.
+    Exit codes: 0 done, 1 the run failed (the message names the missing input), 2 bad
+    parameter, 3 refused (a second plant), 130/143 interrupted.
+    """
+    args = list(sys.argv if argv is None else argv)
+    parser = argparse.ArgumentParser(prog=f"crazyflie_sil {node_cls.NODE_NAME}",
+                                     description=(node_cls.__doc__ or "").split("\n")[0])
+    parser.add_argument("--executor", choices=("events", "single"), default="events",
+                        help="rclpy executor (default: events)")
+    opts = parser.parse_args(remove_ros_args(args)[1:])
+    context = Context()
+    rclpy.init(args=args, context=context, signal_handler_options=SignalHandlerOptions.NO)
+    signals = Signals().__enter__()
+    node: SimNode | None = None
+    executor: Executor | None = None
+    try:
+        try:
+            node = node_cls(context=context)
+        except ConfigError as exc:
+            print(f"{node_cls.NODE_NAME}: bad parameter: {exc}", file=sys.stderr)
+            return 2
+        executor = make_executor(opts.executor, context)
+        executor.add_node(node)
+        spin_until(executor, [node], signals)
+        node.linger()
+        code = node.exit_code
+        if signals.caught:
+            code = 128 + signals.caught[0]
+        return code
+    finally:
+        if node is not None:
+            try:
+                node.close()
+            finally:
+                print(RESULT_PREFIX + json.dumps(node.report()), flush=True)
+                if executor is not None:
+                    executor.remove_node(node)
+                node.destroy_node()
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
+        if context.ok():
+            rclpy.shutdown(context=context)
+        signals.__exit__()

@@ -1,0 +1,124 @@
+"""The ``commander`` node: the waypoint state machine, wrapping
+:class:`crazyflie_sil.flight.commander.Commander`.
+
+It reads every ``odom`` stamp (cheap: the stamp only) and, on a position tick, the estimated
+position; it answers with ``cmd_position`` stamped t_k, published *after* a status change of
+that tick on ``flight_status`` (latched), so the plant, which waits for the setpoint, has the
+status by then. On the plan's timeout tick it ends the flight as ``timeout``; when the plant
+ends the run (crash, stall, interrupt) it ends the flight with that status. Its summary
+(status, flight time, time per waypoint, reason) goes out once on the latched
+``flight_result``.
+"""
+
+import sys
+import time
+from typing import Any
+
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
+
+from crazyflie_sil.flight.commander import COMPLETE, TIMEOUT, Commander
+from crazyflie_sil.nodes import wire
+from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimNode, main_for
+from crazyflie_sil.nodes.params import declare, declare_common, declare_plan
+from crazyflie_sil.sim.timing import is_position_tick, stamp_ns
+
+
+class CommanderNode(SimNode):
+    """Commander node: flight plan, hold/pass rules, flight time."""
+
+    NODE_NAME = "commander"
+
+    def __init__(self, **node_kwargs: Any) -> None:
+        super().__init__(**node_kwargs)
+        self.record, _, self.timeout_s = declare_common(self)
+        self.dt = declare(self, "vehicle.dt", 0.002, "plant tick, s", lo=1e-6, hi=1.0)
+        self.plan = declare_plan(self)
+        self.commander = Commander(self.plan, self.dt)
+        self.dt_ns = stamp_ns(1, self.dt)
+        self.max_tick = int(round(self.plan.timeout / self.dt))
+        self.pub_status = self.latched_publisher(wire.FLIGHT_STATUS)
+        self.pub_result = self.latched_publisher(wire.FLIGHT_RESULT)
+        self.pub_sp = self.stream_publisher(PoseStamped, wire.CMD_POSITION, 2, self.record)
+        self.stream_subscription(Odometry, wire.ODOM, self._on_odom)
+        self.subscribe_plant_status()
+        self.announce_ready()
+        self.odom_topic = self.resolve_topic_name(wire.ODOM)
+        self.last = -1
+        self._pending: tuple[int, bytes] | None = None
+        self.result: dict[str, Any] | None = None
+        self._last_input = time.monotonic()
+        self._started = False
+        self.steady_timer(HOUSEKEEPING_PERIOD_S * 5, self._housekeeping)
+
+    def _on_odom(self, data: bytes) -> None:
+        k, rem = divmod(wire.stamp_of(data), self.dt_ns)
+        if rem or k <= self.last:
+            return
+        self._last_input = time.monotonic()
+        self._started = True
+        if self.commander.done:
+            self.last = k
+            return
+        if is_position_tick(k) and not self.gate_open():
+            self._pending = (k, data)  # hold until the controller and plant are matched
+            return
+        self._tick(k, data)
+
+    def _tick(self, k: int, data: bytes) -> None:
+        self.last = k
+        c = self.commander
+        if is_position_tick(k):
+            _, pose, _ = wire.decode_odometry(data)
+            if c.update(k, (pose[0], pose[1], pose[2])):
+                self._status(k)
+            self.pub_sp.send(self.enc.pose_setpoint(k * self.dt_ns, c.setpoint()))
+        if c.status == COMPLETE:
+            self._result("")
+        elif k >= self.max_tick:
+            c.end(k, TIMEOUT)
+            self._status(k)
+            self._result(f"plan not complete after timeout {self.plan.timeout:g} s")
+
+    def _status(self, k: int) -> None:
+        # exactly the fast path's text (sim/fast.py records status_text unchanged)
+        self.pub_status.send_text(self.commander.status_text(k * self.dt))
+
+    def _result(self, reason: str) -> None:
+        if self.result is None:
+            self.result = {**self.commander.summary(), "reason": reason}
+            self.send_json(self.pub_result, self.result)
+
+    def on_run_end(self, status: dict[str, Any]) -> None:
+        c = self.commander
+        if not c.done:
+            tick = int(status.get("tick", self.last))
+            c.end(tick, wire.STATUS_OF_CAUSE.get(str(status.get("cause")), TIMEOUT))
+            self._status(tick)
+            self._result(str(status.get("reason", "")))
+        self.finished = True
+
+    def _housekeeping(self) -> None:
+        if self._pending is not None and self.gate_open():
+            k, data = self._pending
+            self._pending = None
+            self._tick(k, data)
+        limit = 2 * self.timeout_s + 1.0
+        if (self._started and self.run_end is None
+                and time.monotonic() - self._last_input > limit):
+            self.fail(f"no {self.odom_topic} after t={self.last * self.dt:.3f} s for "
+                      f"{limit:g} s (wall clock): is the plant or the sensors node gone?")
+
+    def report(self) -> dict[str, Any]:
+        out = super().report()
+        out["result"] = self.result
+        return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point ``commander = crazyflie_sil.nodes.commander:main``."""
+    return main_for(CommanderNode, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,150 @@
+"""The ``controller`` node: the estimate and the setpoint → motor PWM, wrapping
+:class:`crazyflie_sil.sim.onboard.OnboardController` (the firmware's cascaded PID).
+
+Tick k runs when the ``odom`` estimate stamped t_k is here and — on a position tick
+(``is_position_tick(k)``) with a commander in the run — the ``cmd_position`` stamped t_k;
+between position ticks the last setpoint is held, as on the drone. It then publishes the
+``controller/*`` stage outputs (attitude and rate setpoints every tick, the velocity
+setpoint on position ticks, converted like the fast path records them: deg → rad, legacy
+pitch → standard) and last ``motors`` stamped t_k, which releases the plant.
+
+Parameters are the firmware's own names (``posCtlPid.xKp``, ``pid_rate.roll_kd``,
+``posCtlPid.thrustBase`` …, every one of ``firmware.default_params(variant)``).
+Without a commander (``with_commander: false``) any ``cmd_position`` stamped at or before
+t_k is used, so a scripted or hand-typed setpoint works.
+"""
+
+import sys
+import time
+from typing import Any
+
+from geometry_msgs.msg import PoseStamped, Vector3Stamped
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+
+from crazyflie_sil.nodes import wire
+from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimNode, main_for
+from crazyflie_sil.nodes.params import declare, declare_common, declare_firmware, declare_plan
+from crazyflie_sil.sensing.estimator import OdomFields
+from crazyflie_sil.sim.onboard import OnboardController
+from crazyflie_sil.sim.timing import is_position_tick, stamp_ns
+
+
+class ControllerNode(SimNode):
+    """Controller node: the Crazyflie firmware's PID controller and power distribution."""
+
+    NODE_NAME = "controller"
+
+    def __init__(self, **node_kwargs: Any) -> None:
+        super().__init__(**node_kwargs)
+        self.record, self.with_commander, self.timeout_s = declare_common(self)
+        plan = declare_plan(self)
+        self.plan_yaw_deg = plan.yaw_deg
+        self.variant, self.firmware_params, gyro = declare_firmware(self, plan)
+        self.onboard = OnboardController(self.variant, self.firmware_params, gyro)
+        dt = declare(self, "vehicle.dt", 0.002, "plant tick, s (the firmware runs two "
+                     "1 kHz ticks per plant tick)", lo=1e-6, hi=1.0)
+        self.dt_ns = stamp_ns(1, dt)
+        r = self.record
+        self.pub_att = self.stream_publisher(Vector3Stamped, wire.ATTITUDE_SETPOINT, 0, r)
+        self.pub_rate = self.stream_publisher(Vector3Stamped, wire.RATE_SETPOINT, 0, r)
+        self.pub_vel = self.stream_publisher(Vector3Stamped, wire.VELOCITY_SETPOINT, 0, r)
+        self.pub_motors = self.stream_publisher(JointState, wire.MOTORS, 1, r)
+        self.stream_subscription(Odometry, wire.ODOM, self._on_odom)
+        self.stream_subscription(PoseStamped, wire.CMD_POSITION, self._on_setpoint,
+                                 1 if self.with_commander else 0)
+        self.subscribe_plant_status()
+        self.announce_ready()
+        self.odom_topic = self.resolve_topic_name(wire.ODOM)
+        self.cmd_topic = self.resolve_topic_name(wire.CMD_POSITION)
+        self.last = -1
+        self._est: tuple[int, OdomFields] | None = None
+        self._setpoints: dict[int, tuple[float, float, float, float]] = {}
+        self.setpoint: tuple[float, float, float, float] | None = None
+        self._last_input = time.monotonic()
+        self._started = False
+        self.steady_timer(HOUSEKEEPING_PERIOD_S * 5, self._housekeeping)
+
+    def _on_odom(self, data: bytes) -> None:
+        t, pose, twist = wire.decode_odometry(data)
+        k, rem = divmod(t, self.dt_ns)
+        if rem or k <= self.last:
+            return
+        self._est = (k, OdomFields((pose[0], pose[1], pose[2]),
+                                   (pose[6], pose[3], pose[4], pose[5]),
+                                   (twist[0], twist[1], twist[2]),
+                                   (twist[3], twist[4], twist[5])))
+        self._try()
+
+    def _on_setpoint(self, data: bytes) -> None:
+        t, p = wire.decode_pose_stamped(data)
+        k, rem = divmod(t, self.dt_ns)
+        if rem or k <= self.last:
+            return
+        yaw = wire.yaw_deg_of(p[3], p[4], p[5], p[6])
+        if abs(yaw - self.plan_yaw_deg) < 1e-9:
+            # The yaw travels as a quaternion; about a third of all yaws come back one ulp
+            # off. The plan's yaw is restored exactly, so the flight equals the fast path's,
+            # which hands the commander's number to the controller directly.
+            yaw = self.plan_yaw_deg
+        self._setpoints[k] = (p[0], p[1], p[2], yaw)
+        if self._est is not None:
+            self._try()
+
+    def _try(self) -> None:
+        if self._est is None:
+            return
+        k, est = self._est
+        position_tick = is_position_tick(k)
+        if self._setpoints:
+            if self.with_commander:
+                if position_tick:
+                    if k not in self._setpoints:
+                        return  # wait for the commander's answer to this estimate
+                    self.setpoint = self._setpoints.pop(k)
+            else:
+                due = [j for j in self._setpoints if j <= k]
+                if due:
+                    self.setpoint = self._setpoints[max(due)]
+                    for j in due:
+                        del self._setpoints[j]
+        elif self.with_commander and position_tick:
+            return
+        if not self.gate_open():
+            return  # readers not matched yet: the plant re-sends t_0
+        pwm = self.onboard.step(k, est, self.setpoint)
+        fc = self.onboard.fc
+        t = k * self.dt_ns
+        enc = self.enc
+        if position_tick:
+            self.pub_vel.send(enc.vector_world(t, fc.velocity_setpoint))
+        self.pub_att.send(enc.vector_world(t, wire.firmware_angles_to_ros(
+            fc.attitude_setpoint)))
+        self.pub_rate.send(enc.vector_body(t, wire.firmware_angles_to_ros(
+            fc.rate_setpoint)))
+        self.pub_motors.send(enc.motors(t, pwm))
+        self.last = k
+        self._est = None
+        self._last_input = time.monotonic()
+        self._started = True
+
+    def _housekeeping(self) -> None:
+        if not self._started and self._est is not None:
+            self._try()  # inputs held back by the start gate
+        limit = 2 * self.timeout_s + 1.0
+        if (self._started and self.run_end is None
+                and time.monotonic() - self._last_input > limit):
+            k = self.last + 1
+            waiting = (self.cmd_topic if self._est is not None and self.with_commander
+                       and is_position_tick(k) else self.odom_topic)
+            self.fail(f"no {waiting} stamped t={k * self.dt_ns * 1e-9:.3f} s for {limit:g} s "
+                      "(wall clock)")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point ``controller = crazyflie_sil.nodes.controller:main``."""
+    return main_for(ControllerNode, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,310 @@
+"""The ``plant`` node: owns simulated time and wraps :class:`crazyflie_sil.model.Plant`.
+
+Lockstep (design.md §5): for tick k it publishes ``/clock`` = t_k, ``ground_truth/odom``,
+``ground_truth/rotors`` and the two ground-truth vectors the sensors need
+(``ground_truth/twist``, ``ground_truth/accel``), all stamped t_k, then waits for ``motors``
+stamped t_k — and, on position ticks with a commander, for ``cmd_position`` stamped t_k,
+which guarantees that a ``flight_status`` the commander sent for that tick has arrived —
+before it integrates to t_{k+1}. The order of the checks after the controller is the fast
+path's (``sim/fast.py``): complete → stop; plan timeout → stop; step; crashed → stop.
+
+Start: it publishes t_0 only when both ends of its own topics are matched and every node
+of the run (sensors, controller, commander unless ``with_commander`` is false, recorder
+unless ``record`` is false — the recorder-ready handshake) has announced itself on
+``graph/ready``; before that, after a short settle time, it refuses to run if another plant
+already publishes ``ground_truth/odom`` in this namespace. t_0 is re-sent every
+``resend_period_s`` until the first command arrives (discovery race); duplicates are ignored
+downstream by stamp. A plant that never started publishes no ``ended`` status (it would end
+another plant's run).
+
+End: it publishes the latched ``plant/status`` ``ended`` with the cause and a reason; a
+missing input for ``timeout_s`` wall seconds ends the run as ``stalled`` with a reason that
+names the topic. ``real_time_factor`` 0 runs as fast as possible, r > 0 paces to r × wall.
+"""
+
+import sys
+import time
+from typing import Any
+
+from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from crazyflie_sil.model import Plant
+from crazyflie_sil.model.frames import rotate
+from crazyflie_sil.nodes import wire
+from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimNode, main_for
+from crazyflie_sil.nodes.params import declare, declare_common, declare_plan, declare_vehicle
+from crazyflie_sil.sensing.estimator import truth_fields
+from crazyflie_sil.sim.timing import is_position_tick, stamp_ns
+
+WAITING, RUNNING, ENDED, REFUSED = "waiting", "running", "ended", "refused"
+EXIT_REFUSED = 3
+READY_LINE = "plant ready"
+"""Logged once the plant's DDS participant and endpoints exist (the launcher waits for it)."""
+_ZERO3 = (0.0, 0.0, 0.0)
+
+
+class PlantNode(SimNode):
+    """Plant node: physics and simulated time (``/clock``)."""
+
+    NODE_NAME = "plant"
+
+    def __init__(self, **node_kwargs: Any) -> None:
+        super().__init__(**node_kwargs)
+        self.record, self.with_commander, self.timeout_s = declare_common(self)
+        vehicle = declare_vehicle(self)
+        self.plan = declare_plan(self, vehicle)
+        self.rtf = declare(self, "real_time_factor", 0.0,
+                           "0 = as fast as possible, r > 0 = r × real time", lo=0.0, hi=1e4)
+        self.resend_period_s = declare(self, "resend_period_s", 0.5,
+                                       "wall s between re-sends of t_0 until the first command",
+                                       lo=0.001, hi=60.0)
+        self.settle_s = declare(self, "settle_s", 0.2,
+                                "wall s of discovery before t_0 (to see another plant)",
+                                lo=0.0, hi=60.0)
+        self.startup_timeout_s = declare(self, "startup_timeout_s", 60.0,
+                                         "wall s to wait for the other nodes to be ready",
+                                         lo=0.01, hi=1e5)
+        self.plant = Plant(vehicle)
+        self.plant.reset()
+        self.dt = vehicle.dt
+        self.dt_ns = stamp_ns(1, vehicle.dt)
+        self.max_ticks = int(round(self.plan.timeout / vehicle.dt))
+        r = self.record
+        self.pub_clock = self.stream_publisher(Clock, wire.CLOCK, 0, r)
+        self.pub_twist = self.stream_publisher(TwistStamped, wire.GT_TWIST, 1, r)
+        self.pub_accel = self.stream_publisher(AccelStamped, wire.GT_ACCEL, 1, r)
+        self.pub_odom = self.stream_publisher(Odometry, wire.GT_ODOM, 1, r)
+        self.pub_rotors = self.stream_publisher(JointState, wire.GT_ROTORS, 0, r)
+        self.pub_status = self.latched_publisher(wire.PLANT_STATUS)
+        self.stream_subscription(JointState, wire.MOTORS, self._on_motors)
+        # The commander's status first, then its setpoints: the plant needs the status
+        # of tick K before it would step past it (module docstring).
+        self.create_subscription(String, wire.FLIGHT_STATUS, self._on_flight_status,
+                                 wire.LATCHED_QOS)
+        self.stream_subscription(PoseStamped, wire.CMD_POSITION, self._on_cmd_position,
+                                 1 if self.with_commander else 0)
+        self.expected_roles = {"sensors", "controller"} | (
+            {"commander"} if self.with_commander else set()) | (
+            {"recorder"} if self.record else set())
+        self.ready_roles: set[str] = set()
+        self.create_subscription(String, wire.READY, self._on_ready, wire.LATCHED_QOS)
+        self.motors_topic = self.resolve_topic_name(wire.MOTORS)
+        self.cmd_topic = self.resolve_topic_name(wire.CMD_POSITION)
+        self.odom_topic = self.pub_odom.topic
+        self.state = WAITING
+        self.k = 0
+        self._pwm: tuple[float, ...] | None = None
+        self._sp_tick = -1
+        self._done: tuple[str, int] | None = None  # (status, tick) from flight_status
+        self._got_first_command = False
+        self._last_send = 0.0
+        self._last_progress = 0.0
+        self._wall0 = 0.0
+        self.wall_time = 0.0
+        self.resends = 0
+        self.end_status: dict[str, Any] | None = None
+        self.steady_timer(HOUSEKEEPING_PERIOD_S, self._housekeeping)
+        self.get_logger().info(f"{READY_LINE}: waiting for "
+                               f"{', '.join(sorted(self.expected_roles))}")
+
+    # -- inputs ---------------------------------------------------------------------------
+    def _on_motors(self, data: bytes) -> None:
+        if self.state != RUNNING:
+            return
+        try:
+            t, effort = wire.decode_joint_effort(data)
+        except Exception as exc:  # noqa: BLE001 - a malformed message must not kill the run
+            self.get_logger().warning(f"ignoring malformed {self.motors_topic}: {exc}")
+            return
+        k, rem = divmod(t, self.dt_ns)
+        if rem or k != self.k or self._pwm is not None:
+            return  # not this tick (a duplicate, an old stamp or off the tick grid)
+        if len(effort) != 4:
+            self.get_logger().warning(f"{self.motors_topic}: expected 4 efforts, got "
+                                      f"{len(effort)}; ignored")
+            return
+        self._pwm = effort
+        self._got_first_command = True
+        self._advance()
+
+    def _on_cmd_position(self, data: bytes) -> None:
+        k, rem = divmod(wire.stamp_of(data), self.dt_ns)
+        if not rem and k > self._sp_tick:
+            self._sp_tick = k
+            if self.state == RUNNING and self._pwm is not None:
+                self._advance()
+
+    def _on_ready(self, msg: String) -> None:
+        role = _parse(msg.data).get("role")
+        if isinstance(role, str):
+            self.ready_roles.add(role)
+
+    def _on_flight_status(self, msg: String) -> None:
+        status = _parse(msg.data)
+        if status.get("status") in wire.DONE_STATUSES and self._done is None:
+            t = status.get("t", 0.0)
+            tick = int(round(t / self.dt)) if isinstance(t, (int, float)) else self.k
+            self._done = (str(status["status"]), tick)
+            if self.state == RUNNING and self._pwm is not None:
+                self._advance()
+
+    # -- the tick -------------------------------------------------------------------------
+    def _advance(self) -> None:
+        """Step when tick k's inputs are complete (the fast path's order after control)."""
+        k = self.k
+        if self.with_commander and is_position_tick(k) and self._sp_tick < k:
+            return
+        if self._done is not None and self._done[1] <= k:
+            status = self._done[0]
+            reason = (f"plan not complete after timeout {self.plan.timeout:g} s"
+                      if status == "timeout" else "")
+            self._end(status, reason)
+            return
+        if k >= self.max_ticks:
+            self._end("timeout", f"plan not complete after timeout {self.plan.timeout:g} s")
+            return
+        pwm = self._pwm
+        self._pwm = None
+        try:
+            self.plant.step(pwm)
+        except ValueError as exc:
+            self._end("stalled", f"bad motor command on {self.motors_topic} at "
+                      f"t={k * self.dt:.3f} s: {exc}")
+            return
+        self.k = k + 1
+        if self.plant.crashed:
+            self._end("crashed", self.plant.crashed)
+            return
+        if self.rtf > 0.0:
+            delay = self._wall0 + self.k * self.dt / self.rtf - time.perf_counter()
+            if delay > 0.0002:
+                time.sleep(delay)
+        self._publish_tick()
+
+    def _publish_tick(self) -> None:
+        t = self.k * self.dt_ns
+        p = self.plant
+        pos, vel, quat, omega = p.position, p.velocity, p.quaternion, p.omega
+        truth = truth_fields(pos, vel, quat, omega)
+        enc = self.enc
+        self.pub_twist.send(enc.vector_pair(t, vel, rotate(quat, omega)))
+        self.pub_accel.send(enc.vector_pair(t, p.acceleration, _ZERO3))
+        self.pub_odom.send(enc.odometry(t, truth.position, truth.orientation,
+                                              truth.linear, truth.angular))
+        self.pub_rotors.send(enc.rotors(t, p.rotor_speed, p.rotor_thrust))
+        self.pub_clock.send(enc.clock(t))
+        now = time.monotonic()
+        self._last_send = now
+        self._last_progress = now
+
+    # -- start, house-keeping, end --------------------------------------------------------
+    def _housekeeping(self) -> None:
+        now = time.monotonic()
+        if self.state == WAITING:
+            self._try_start(now)
+        elif self.state == RUNNING:
+            if (self.k == 0 and not self._got_first_command
+                    and now - self._last_send >= self.resend_period_s):
+                self.resends += 1
+                self._publish_tick()
+            elif now - self._last_progress > self.timeout_s:
+                self._end("stalled", self._missing())
+
+    def _try_start(self, now: float) -> None:
+        if self.count_publishers(wire.GT_ODOM) > 1:
+            self.state = REFUSED
+            self.fail(f"another plant already publishes {self.odom_topic}: refusing to start "
+                      f"a second simulation in namespace {self.get_namespace()} (use "
+                      f"-r __ns:=/cf2 for a second vehicle)", EXIT_REFUSED)
+            return
+        if now - self._created < self.settle_s:
+            return
+        missing = self.expected_roles - self.ready_roles
+        if not self.gate_open() or missing:
+            if now - self._created > self.startup_timeout_s:
+                # Nothing ran, so no "ended" status: it would end another plant's run.
+                what = [f"not ready: {', '.join(sorted(missing))}"] if missing else []
+                self.state = ENDED
+                self.fail(f"no start within {self.startup_timeout_s:g} s: "
+                          f"{'; '.join(what + self.unmatched())}")
+            return
+        self.state = RUNNING
+        self.get_logger().info(f"starting the run {now - self._created:.2f} s after start-up "
+                               f"(plan {self.plan.name}, real-time factor "
+                               f"{self.rtf:g}{' = as fast as possible' if not self.rtf else ''})")
+        self.send_json(self.pub_status, {"state": "running", "tick": 0, "t": 0.0})
+        self._wall0 = time.perf_counter()
+        self._publish_tick()
+
+    def _missing(self) -> str:
+        t = self.k * self.dt
+        if self._pwm is None:
+            topic = self.motors_topic
+            n = self.count_publishers(wire.MOTORS)
+            who = f"{n} publisher(s)" if n else "no publisher: the controller is gone"
+            hint = (f"; the controller waits for {self.cmd_topic} on this tick"
+                    if self.with_commander and is_position_tick(self.k) else "")
+        else:
+            topic = self.cmd_topic
+            n = self.count_publishers(wire.CMD_POSITION)
+            who = f"{n} publisher(s)" if n else "no publisher: the commander is gone"
+            hint = ""
+        return (f"wall-clock timeout: no {topic} stamped t={t:.3f} s within "
+                f"{self.timeout_s:g} s ({who}{hint})")
+
+    def _end(self, cause: str, reason: str = "") -> None:
+        if self.state == ENDED:
+            return
+        was_running = self.state == RUNNING
+        self.state = ENDED
+        self.wall_time = time.perf_counter() - self._wall0 if was_running else 0.0
+        status = {"state": "ended", "cause": cause, "reason": reason, "tick": self.k,
+                  "t": round(self.k * self.dt, 9), "wall_time": self.wall_time,
+                  "resends": self.resends, "published": dict(self.published)}
+        self.end_status = status
+        self.send_json(self.pub_status, status)
+        if cause == "stalled":
+            self.get_logger().error(reason)
+            self.exit_code = 1
+        else:
+            rtf = self.k * self.dt / self.wall_time if self.wall_time > 0 else 0.0
+            self.get_logger().info(f"run ended: {cause}{f' ({reason})' if reason else ''} at "
+                                   f"t={self.k * self.dt:.3f} s, {rtf:.2f}x real time")
+        self.finished = True
+
+    def on_blocked(self, exc: Exception) -> None:
+        self._end("stalled", str(exc))
+
+    def request_stop(self, reason: str) -> None:
+        if self.state == RUNNING:
+            self._end("interrupted", f"{reason} received")
+        self.state = ENDED
+        self.finished = True
+
+    def report(self) -> dict[str, Any]:
+        out = super().report()
+        out["end"] = self.end_status
+        return out
+
+
+def _parse(text: str) -> dict[str, Any]:
+    import json
+
+    try:
+        data = json.loads(text)
+    except ValueError:
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point ``plant = crazyflie_sil.nodes.plant:main``."""
+    return main_for(PlantNode, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
