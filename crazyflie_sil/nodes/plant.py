@@ -62,7 +62,7 @@ class PlantNode(SimNode):
         self.resend_period_s = declare(self, "resend_period_s", 0.5,
                                        "wall s between re-sends of t_0 until the first command",
                                        lo=0.001, hi=60.0)
-        self.settle_s = declare(self, "settle_s", 0.2,
+        self.settle_s = declare(self, "settle_s", 1.0,
                                 "wall s of discovery before t_0 (to see another plant)",
                                 lo=0.0, hi=60.0)
         self.startup_timeout_s = declare(self, "startup_timeout_s", 60.0,
