@@ -73,16 +73,17 @@ def run_fast(cfg: RunConfig, plan: FlightPlan, out: Path | str | None = None,
     reason = ""
     wall0 = time.perf_counter()
     k = 0
+    measure, control, integrate = sensors.measure, onboard.step, plant.step  # hot loop
     try:
         while True:
             pos, vel, quat, omega = plant.position, plant.velocity, plant.quaternion, plant.omega
-            est = sensors.measure(pos, vel, quat, omega)
+            est = measure(pos, vel, quat, omega)
             position_tick = is_position_tick(k)
             status_changed = False
             if position_tick:
                 status_changed = commander.update(k, est.position)
                 setpoint = commander.setpoint()
-            pwm = onboard.step(k, est, setpoint)
+            pwm = control(k, est, setpoint)
             if log is not None:
                 log.tick(k, pos, vel, quat, omega, plant.acceleration, plant.rotor_speed,
                          plant.rotor_thrust, est, pwm,
@@ -97,7 +98,7 @@ def run_fast(cfg: RunConfig, plan: FlightPlan, out: Path | str | None = None,
                 commander.end(k, TIMEOUT)
                 reason = f"plan not complete after timeout {plan.timeout:g} s"
                 break
-            plant.step(pwm)
+            integrate(pwm)
             k += 1
             if plant.crashed:
                 commander.end(k, CRASHED)

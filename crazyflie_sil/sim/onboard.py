@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 
 from crazyflie_sil.firmware import FirmwareController
-from crazyflie_sil.model.frames import quat_to_euler, rotate
 from crazyflie_sil.sensing.estimator import OdomFields
 
 _DEG = 180.0 / math.pi
@@ -33,16 +32,31 @@ class OnboardController:
 
     def step(self, k: int, estimate: OdomFields,
              setpoint: tuple[float, float, float, float] | None) -> tuple[int, int, int, int]:
-        """Run firmware ticks 2k+1 and 2k+2 on ``estimate``; return the motor PWM counts."""
-        q = estimate.orientation
-        roll, pitch, yaw = quat_to_euler(q[0], q[1], q[2], q[3])
-        velocity = rotate(q, estimate.linear)
-        attitude = (roll * _DEG, -pitch * _DEG, yaw * _DEG)  # legacy pitch: + = nose up
-        w = estimate.angular
-        gyro = (w[0] * _DEG, w[1] * _DEG, w[2] * _DEG)
-        fc = self.fc
+        """Run firmware ticks 2k+1 and 2k+2 on ``estimate``; return the motor PWM counts.
+
+        :func:`quat_to_euler` and :func:`rotate` are written out here (same operations, so the
+        same bits) because this runs every tick of every flight.
+        """
+        w, x, y, z = estimate.orientation
+        sinp = 2.0 * (w * y - z * x)
+        if sinp > 1.0:
+            sinp = 1.0
+        elif sinp < -1.0:
+            sinp = -1.0
+        attitude = (  # legacy pitch: + = nose up
+            math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)) * _DEG,
+            -math.asin(sinp) * _DEG,
+            math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)) * _DEG,
+        )
+        vx, vy, vz = estimate.linear  # body → world, as frames.rotate
+        tx = 2.0 * (y * vz - z * vy)
+        ty = 2.0 * (z * vx - x * vz)
+        tz = 2.0 * (x * vy - y * vx)
+        velocity = (vx + w * tx + (y * tz - z * ty), vy + w * ty + (z * tx - x * tz),
+                    vz + w * tz + (x * ty - y * tx))
+        r = estimate.angular
+        gyro = (r[0] * _DEG, r[1] * _DEG, r[2] * _DEG)
         pos = estimate.position
-        fc.step(2 * k + 1, setpoint=setpoint, position=pos, velocity=velocity,
-                attitude_deg=attitude, gyro_deg_s=gyro)
-        return fc.step(2 * k + 2, setpoint=setpoint, position=pos, velocity=velocity,
-                       attitude_deg=attitude, gyro_deg_s=gyro)
+        step = self.fc.step
+        step(2 * k + 1, setpoint, pos, velocity, attitude, gyro)
+        return step(2 * k + 2, setpoint, pos, velocity, attitude, gyro)
