@@ -12,7 +12,7 @@ same merge.
 
 Ordering: within the file, messages are in (log time, write order) order — equal stamps keep
 the order in which the caller wrote them, across topics. The order is global over one flush;
-the caller flushes at sim-time boundaries (every ~0.5 s) so everything before a flush is
+the caller flushes at sim-time boundaries (the fast path every 1 s) so everything before a flush is
 older than everything after it. Log time = publish time = the caller's stamp (sim time, ns).
 Message sequence numbers count from 1 per channel, like a DDS publisher's sequence number,
 which rosbag2 (Kilted) stores.
@@ -391,7 +391,7 @@ class BagWriter:
     def flush(self, fsync: bool = False) -> None:
         """Write everything pending as complete chunks, merged across topics in time order.
 
-        Called by the fast path every ~0.5 s of sim time: a SIGKILL loses at most that.
+        Called by the fast path every 1 s of sim time: a SIGKILL loses at most that.
         """
         with self._lock:
             self._check_open()

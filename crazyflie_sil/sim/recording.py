@@ -2,7 +2,7 @@
 
 Serialising ~12 messages per tick one by one would cost more than the simulation itself, so
 values are appended to flat Python lists (a few hundred nanoseconds per tick) and every
-``FLUSH_TICKS`` ticks (0.5 s of simulated time) they become numpy arrays, are encoded to CDR
+``FLUSH_TICKS`` ticks (1 s of simulated time) they become numpy arrays, are encoded to CDR
 vectorised and written as one batch per topic (``bag.writer.BagWriter.write_many``). At most
 one block is lost if the process is killed; every normal end closes the bag.
 """
