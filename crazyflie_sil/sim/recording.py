@@ -1,7 +1,7 @@
-"""Recording on the fast path: per-tick values into lists, whole blocks into the bag.
+"""Recording on the fast path: per-tick values into a buffer, whole blocks into the bag.
 
 Serialising ~12 messages per tick one by one would cost more than the simulation itself, so
-values are appended to flat Python lists (a few hundred nanoseconds per tick) and every
+values are packed into a preallocated buffer (≈1.6 µs per tick) and every
 ``FLUSH_TICKS`` ticks (1 s of simulated time) they become numpy arrays, are encoded to CDR
 vectorised and written as one batch per topic (``bag.writer.BagWriter.write_many``). At most
 one block is lost if the process is killed; every normal end closes the bag.
