@@ -24,8 +24,6 @@ from crazyflie_sil.sim.onboard import OnboardController
 from crazyflie_sil.sim.recording import TickLog
 from crazyflie_sil.sim.timing import is_position_tick
 
-_RAD = math.pi / 180.0
-
 
 @dataclass
 class RunResult:
