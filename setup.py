@@ -40,6 +40,7 @@ setup(
     python_requires=">=3.10",
     install_requires=[
         "numpy>=1.24",
+        "numba>=0.60",
         "PyYAML>=6",
         "rosbags>=0.10",
         "mcap>=1.1",

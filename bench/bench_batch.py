@@ -1,16 +1,26 @@
 """Batch fast-path throughput: simulated drone-seconds per wall second for N flights.
 
     python bench/bench_batch.py [--n 1 64 1024] [--plan A] [--profile lab4] [--firmware V]
-                                [--workers auto|K] [--in-process] [--runs 1]
+                                [--runs 3] [--engines compiled vector scalar]
+                                [--variants] [--no-compile-time]
 
 Every flight flies the plan with its own gains (the plan's Table 5 gains jittered by
 ±10 %) and its own noise seed, as a sweep would. Throughput = Σ simulated flight time /
-wall time of the whole ``run_batch`` call (the worker pool is started before, and reused,
-as the tuner reuses it). On a shared machine the wall time depends on what else runs, so
-the CPU time is reported too: "idle estimate" = Σ simulated time / the largest CPU time of
-one process (each worker on a core of its own), what an otherwise idle machine would give.
-The single-drone ``run_fast`` is measured too, for reference. Not a test: numbers depend on
-the machine (this one: 2 cores, shared with other jobs).
+wall time of the whole ``run_batch`` call, median of ``--runs`` runs (worker processes and
+the compiled kernel are loaded before the first measured run, as the tuner reuses them;
+the kernel's compile time is measured separately, see below). Engines:
+
+* ``compiled`` — the numba kernel, one thread per core (``run_batch``'s default);
+* ``vector`` — the numpy engine, in worker processes from 64 flights on;
+* ``scalar`` — the core objects flight by flight (only for N ≤ ``--scalar-max``).
+
+``--variants`` adds the compiled engine's alternatives at the largest N: normals drawn by
+numpy instead of the kernel (``noise="numpy"``), numba's ``prange`` instead of threads,
+and one single-thread engine per worker process. The compile time is measured in fresh
+interpreters with a throw-away ``NUMBA_CACHE_DIR``: cold (compile) and again (load from
+the cache). On a shared machine the wall time depends on what else runs (this one: 2
+cores, timings drift ±40 %), so compare the engines within one run of this script, by
+their ratios. Not a test.
 """
 
 from __future__ import annotations
@@ -18,46 +28,63 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
 from crazyflie_sil.batch import auto_workers, run_batch  # noqa: E402
 from crazyflie_sil.batch.pool import get_pool  # noqa: E402
-from crazyflie_sil.batch.trig import backend  # noqa: E402
 from crazyflie_sil.config import load_config  # noqa: E402
 from crazyflie_sil.flight.plan import load_plan  # noqa: E402
 from crazyflie_sil.sim.fast import run_fast  # noqa: E402
 
+_COMPILE_PROBE = ("import time; t = time.perf_counter(); "
+                  "from crazyflie_sil.batch.compiled import warm_up; w = warm_up(); "
+                  "print(time.perf_counter() - t, w)")
 
-def _flights(plan, n: int) -> tuple[list[dict[str, float]], list[int]]:
+
+def _flights(plan: Any, n: int) -> tuple[list[dict[str, float]], list[int]]:
     rng = np.random.Generator(np.random.PCG64(1))
     params = [{k: float(v * rng.uniform(0.9, 1.1)) for k, v in plan.gains.items()}
               for _ in range(n)]
     return params, list(range(n))
 
 
-def _measure(cfg, plan, n: int, workers: int, runs: int) -> tuple[float, float, float, dict]:
-    params, seeds = _flights(plan, n)
-    rates, idle, walls = [], [], []
-    stats = {}
+def _median_rate(fly: Callable[[], list[dict[str, Any]]], runs: int
+                 ) -> tuple[float, dict[str, int], list[dict[str, Any]]]:
+    rates = []
+    res: list[dict[str, Any]] = []
     for _ in range(runs):
         t0 = time.perf_counter()
-        c0 = time.process_time()
-        res = run_batch(cfg, plan, params, seeds, workers=workers)
+        res = fly()
         wall = time.perf_counter() - t0
-        cpu = max(get_pool(workers).last_cpu) if workers > 0 else time.process_time() - c0
-        sim = sum(r["sim_time"] for r in res)
-        rates.append(sim / wall)
-        idle.append(sim / cpu)
-        walls.append(wall)
-        stats = {s: sum(1 for r in res if r["status"] == s) for s in
-                 ("complete", "crashed", "timeout")}
-    return statistics.median(rates), statistics.median(idle), statistics.median(walls), stats
+        rates.append(sum(r["sim_time"] for r in res) / wall)
+    stats = {s: sum(1 for r in res if r["status"] == s) for s in
+             ("complete", "crashed", "timeout")}
+    return statistics.median(rates), stats, res
+
+
+def _compile_times() -> tuple[float, float]:
+    """(cold, cached) seconds to import the engine and load every kernel entry point, in
+    fresh interpreters sharing a throw-away numba cache."""
+    out = []
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache,
+                   PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+        for _ in range(2):
+            p = subprocess.run([sys.executable, "-c", _COMPILE_PROBE], env=env,
+                               capture_output=True, text=True, check=True)
+            out.append(float(p.stdout.split()[0]))
+    return out[0], out[1]
 
 
 def main() -> None:
@@ -66,43 +93,98 @@ def main() -> None:
     ap.add_argument("--plan", default="A")
     ap.add_argument("--profile", default="lab4")
     ap.add_argument("--firmware", default=None)
-    ap.add_argument("--workers", default="auto", help="auto (default) or a number; 0 = "
-                    "in this process")
-    ap.add_argument("--in-process", action="store_true",
-                    help="also measure every N in this process (workers=0)")
-    ap.add_argument("--runs", type=int, default=1)
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--engines", nargs="+", default=["compiled", "vector", "scalar"],
+                    choices=["compiled", "vector", "scalar"])
+    ap.add_argument("--scalar-max", type=int, default=64,
+                    help="largest N the scalar engine is measured at (default 64)")
+    ap.add_argument("--variants", action="store_true",
+                    help="also the compiled engine's alternatives at the largest N")
+    ap.add_argument("--no-compile-time", action="store_true")
     args = ap.parse_args()
     plan = load_plan(args.plan)
     cfg = load_config(args.profile, args.firmware, 0, None, plan.gains)
+    cpus = os.cpu_count()
     print(f"plan {plan.name}, profile {cfg.profile}, firmware {cfg.firmware_variant}, "
-          f"integrator {cfg.vehicle.integrator}; {os.cpu_count()} CPUs; "
-          f"exact numpy ufuncs here: {', '.join(backend().exact_ufuncs) or 'none'}")
+          f"integrator {cfg.vehicle.integrator}; {cpus} CPUs; medians of {args.runs} runs")
+    if "compiled" in args.engines:
+        if not args.no_compile_time:
+            cold, cached = _compile_times()
+            print(f"  compiled kernel, first call in a process: {cold:.1f} s cold "
+                  f"(compile), {cached:.2f} s from numba's cache")
+        from crazyflie_sil.batch.compiled import default_noise, warm_up
+
+        warm_up()  # this process: loaded before anything is measured
+        print(f"  compiled engine noise source here: {default_noise()!r}")
     t0 = time.perf_counter()
-    c0 = time.process_time()
     r = run_fast(load_config(args.profile, args.firmware, 0, None, plan.gains), plan, None,
                  record=False)
-    wall = time.perf_counter() - t0
-    cpu = time.process_time() - c0
-    print(f"  run_fast (1 drone, scalar):      {r.sim_time / wall:7.0f} drone-s/s wall, "
-          f"{r.sim_time / cpu:7.0f} idle estimate  ({r.status}, {r.sim_time:.2f} s simulated)")
+    print(f"  run_fast (1 drone, scalar core):   {r.sim_time / (time.perf_counter() - t0):8.0f}"
+          f" drone-s/s  ({r.status}, {r.sim_time:.2f} s simulated)")
+    rates: dict[tuple[str, int], float] = {}
     for n in args.n:
-        workers = auto_workers(n) if args.workers == "auto" else int(args.workers)
-        if workers > 0:
-            t0 = time.perf_counter()
-            pool = get_pool(workers)
-            start = time.perf_counter() - t0
-            extra = (f", {workers} worker(s) started in {start:.2f} s "
-                     f"(exact ufuncs: {', '.join(pool.workers[0].exact_ufuncs)})")
-        else:
-            extra = ", in this process"
-        rate, idle, wall, stats = _measure(cfg, plan, n, workers, args.runs)
-        print(f"  run_batch N = {n:5d}:              {rate:7.0f} drone-s/s wall, "
-              f"{idle:7.0f} idle estimate  ({wall:.2f} s wall{extra}; {stats})")
-        if args.in_process and workers > 0:
-            rate, idle, wall, stats = _measure(cfg, plan, n, 0, args.runs)
-            print(f"  run_batch N = {n:5d} in-process:   {rate:7.0f} drone-s/s wall, "
-                  f"{idle:7.0f} idle estimate  ({wall:.2f} s wall)")
+        params, seeds = _flights(plan, n)
+        ref = None
+        for eng in args.engines:
+            if eng == "scalar" and n > args.scalar_max:
+                continue
+            workers = None
+            note = ""
+            if eng == "vector":
+                workers = auto_workers(n)
+                if workers:
+                    get_pool(workers)   # started outside the measurement
+                note = f"{workers} worker process(es)" if workers else "in this process"
+            elif eng == "compiled":
+                from crazyflie_sil.batch.compiled import default_threads
 
+                note = f"{default_threads(n)} thread(s)"
+
+            def fly(eng: str = eng, workers: int | None = workers,
+                    params: list[dict[str, float]] = params, seeds: list[int] = seeds
+                    ) -> list[dict[str, Any]]:
+                return run_batch(cfg, plan, params, seeds, workers=workers, engine=eng)
+
+            runs = args.runs if eng != "scalar" or n == 1 else 1
+            rate, stats, res = _median_rate(fly, runs)
+            if ref is not None and res != ref:
+                raise SystemExit(f"engine {eng} gave different summaries at N = {n}")
+            ref = res
+            rates[(eng, n)] = rate
+            print(f"  N = {n:5d}  {eng:9s} {rate:8.0f} drone-s/s  ({note}; {stats})")
+        base = rates.get(("compiled", n))
+        if base:
+            ratios = [f"{base / rates[(e, n)]:.1f}x {e}" for e in ("vector", "scalar")
+                      if (e, n) in rates]
+            if ratios:
+                print(f"  N = {n:5d}  compiled = {', '.join(ratios)}")
+    if args.variants and "compiled" in args.engines:
+        from crazyflie_sil.batch.compiled import CompiledEngine
+
+        n = max(args.n)
+        params, seeds = _flights(plan, n)
+        pool = get_pool(cpus or 1)
+        pool.run(cfg, plan, params[:2], seeds[:2], engine="compiled")  # workers load it
+        variants: dict[str, Callable[[], list[dict[str, Any]]]] = {
+            "default": lambda: run_batch(cfg, plan, params, seeds, engine="compiled"),
+            "noise='numpy'": lambda: CompiledEngine(cfg, plan, params, seeds,
+                                                    noise="numpy").run(),
+            "mode='prange'": lambda: CompiledEngine(cfg, plan, params, seeds,
+                                                    mode="prange").run(),
+            f"{pool.size} processes": lambda: pool.run(cfg, plan, params, seeds,
+                                                       engine="compiled"),
+        }
+        # round-robin, so that a drifting machine affects all alike
+        samples: dict[str, list[float]] = {name: [] for name in variants}
+        for _ in range(args.runs):
+            for name, fly in variants.items():
+                rate, _, _ = _median_rate(fly, 1)
+                samples[name].append(rate)
+        base = statistics.median(samples["default"])
+        for name, v in samples.items():
+            rate = statistics.median(v)
+            print(f"  N = {n:5d}  compiled, {name:14s} {rate:8.0f} drone-s/s "
+                  f"({rate / base:.2f}x default; interleaved runs)")
 
 if __name__ == "__main__":
     main()

@@ -12,15 +12,19 @@ what the single-drone fast path gives for it::
 plus per-flight sweep metrics (``overshoot`` per waypoint, ``max_overshoot``,
 ``max_tilt_deg``, ``crash_reason``) and the inputs (``seed``, ``params``).
 
-Three ways to fly a batch, all returning the same dicts (tested):
+Four ways to fly a batch, all returning the same dicts (tested):
 
-* :class:`~.engine.BatchEngine` — numpy over the flights, in this process;
-* :mod:`.pool` — the same engine in persistent worker processes, one slice of the flights
-  each (the default from 32 flights per core on), which uses every core and, because a
-  worker can start numpy without its AVX-512 SVML kernels, gets the C library's exact
-  ``atan2``/``asin`` at C speed (:mod:`.trig`);
-* :mod:`.scalar` — one flight after the other on the core objects, for fewer than
-  :data:`SCALAR_BELOW` flights, where numpy's per-call overhead does not pay.
+* :class:`~.compiled.CompiledEngine` (``engine="compiled"``, what ``"auto"`` picks when
+  numba is installed and its checks pass) — :mod:`.kernel`, the fast path's loop as
+  numba-compiled scalar code, 16 flights in lockstep per thread, one thread per core
+  (2 cores: ~2.5-4x the vector engine at 1024 flights, ~20-30x at 64, ~40x the scalar
+  core for a single flight);
+* :class:`~.engine.BatchEngine` (``engine="vector"``) — numpy over the flights, in this
+  process or, from 32 flights per core on, in persistent worker processes (:mod:`.pool`),
+  which start numpy without its AVX-512 SVML kernels so that ``atan2``/``asin`` are the C
+  library's at C speed (:mod:`.trig`); the reference and fallback;
+* :mod:`.scalar` (``engine="scalar"``) — one flight after the other on the core objects;
+  ``"auto"`` uses it without numba below :data:`SCALAR_BELOW` flights.
 """
 
 from __future__ import annotations
@@ -34,7 +38,10 @@ from crazyflie_sil.flight.plan import FlightPlan
 
 from .engine import BatchEngine, ProgressFn, check_seeds, flight_params
 
-__all__ = ["SCALAR_BELOW", "BatchEngine", "auto_workers", "flight_params", "run_batch"]
+__all__ = ["ENGINES", "SCALAR_BELOW", "BatchEngine", "auto_workers", "compiled_available",
+           "flight_params", "run_batch"]
+
+ENGINES = ("auto", "compiled", "vector", "scalar")
 
 MIN_FLIGHTS_PER_WORKER = 32
 """Below this a worker's start-up and the per-tick numpy overhead outweigh the parallelism."""
@@ -42,6 +49,25 @@ SCALAR_BELOW = 12
 """Fewer flights than this fly one by one on the scalar core (:mod:`.scalar`): the
 vectorised engine's fixed ~250 µs of numpy calls per tick costs more than ~25 µs per
 flight-tick of scalar Python there."""
+
+
+_COMPILED: tuple[bool, str] | None = None
+
+
+def compiled_available() -> tuple[bool, str]:
+    """(usable, why not) for the compiled engine: numba importable, and the compiled C-library
+    calls give :mod:`math`'s bits here (:func:`.compiled.kernel_trig_is_exact`). The first
+    call imports numba and loads (or compiles) the kernel's check function."""
+    global _COMPILED
+    if _COMPILED is None:
+        try:
+            from .compiled import kernel_trig_is_exact
+        except ImportError as exc:
+            _COMPILED = (False, f"numba not importable ({exc})")
+        else:
+            _COMPILED = ((True, "") if kernel_trig_is_exact() else
+                         (False, "compiled atan2/asin/sin/cos differ from math's here"))
+    return _COMPILED
 
 
 def auto_workers(n_flights: int) -> int:
@@ -61,15 +87,18 @@ def run_batch(cfg: RunConfig, plan: FlightPlan, params: Sequence[Mapping[str, fl
     ``cfg`` fixes profile, vehicle, sensing, firmware variant and gyro filter for the whole
     batch (its ``seed`` is ignored); ``params[i]`` overrides firmware parameters of flight i
     on top of the plan's gains and ``cfg.firmware_params``; ``seeds[i]`` is its noise seed.
-    ``workers``: processes to spread the flights over (``None`` = :func:`auto_workers`,
-    0 = in this process). ``progress(done, total, tick)`` is called now and then.
-    ``engine``: ``"vector"`` (numpy over the flights), ``"scalar"`` (one flight after the
-    other on the core objects) or ``"auto"`` (scalar below :data:`SCALAR_BELOW` flights);
-    both give the same dicts.
-    Raises :class:`~crazyflie_sil.errors.ConfigError` for a bad parameter or seed.
+    ``engine``: ``"compiled"``, ``"vector"``, ``"scalar"`` or ``"auto"`` (compiled when
+    :func:`compiled_available`, else scalar below :data:`SCALAR_BELOW` flights and vector
+    above); all give the same dicts. ``workers``: how many flights fly in parallel —
+    compiled: threads (``None`` = one per core, 0 = one thread); vector: worker processes
+    (``None`` = :func:`auto_workers`, 0 = in this process). ``progress(done, total, tick)``
+    is called now and then. ``chunk``: the vector engine's noise chunk (ticks).
+    Raises :class:`~crazyflie_sil.errors.ConfigError` for a bad parameter or seed, and
+    RuntimeError for ``engine="compiled"`` when it is not available.
     """
-    if engine not in ("auto", "vector", "scalar"):
-        raise ValueError(f"engine: must be 'auto', 'vector' or 'scalar', got {engine!r}")
+    if engine not in ENGINES:
+        raise ValueError(f"engine: must be one of {', '.join(map(repr, ENGINES))}, "
+                         f"got {engine!r}")
     if len(params) != len(seeds):
         from crazyflie_sil.errors import ConfigError
 
@@ -81,6 +110,15 @@ def run_batch(cfg: RunConfig, plan: FlightPlan, params: Sequence[Mapping[str, fl
         flight_params(cfg, plan, p)
     if not seeds:
         return []
+    if engine in ("auto", "compiled"):
+        ok, why = compiled_available()
+        if ok:
+            from .compiled import CompiledEngine
+
+            threads = None if workers is None else max(1, int(workers))
+            return CompiledEngine(cfg, plan, params, seeds, threads=threads).run(progress)
+        if engine == "compiled":
+            raise RuntimeError(f"engine 'compiled' is not available: {why}")
     if engine == "scalar" or (engine == "auto" and len(seeds) < SCALAR_BELOW):
         from .scalar import run_scalar
 
@@ -90,8 +128,7 @@ def run_batch(cfg: RunConfig, plan: FlightPlan, params: Sequence[Mapping[str, fl
         return out
     n_workers = auto_workers(len(seeds)) if workers is None else int(workers)
     if n_workers <= 0:
-        engine = BatchEngine(cfg, plan, params, seeds, chunk=chunk)
-        return engine.run(progress)
+        return BatchEngine(cfg, plan, params, seeds, chunk=chunk).run(progress)
     from .pool import get_pool, shutdown_pool
 
     pool = get_pool(n_workers)

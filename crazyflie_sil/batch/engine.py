@@ -6,6 +6,12 @@ CPython per 2 ms tick on one drone. Here each quantity is an array over the flig
 ``(n,)``, or ``(3, n)``/``(4, n)`` blocks for vectors and the four motors), so one numpy
 call does one operation for every flight, and the per-call overhead is shared.
 
+Since the compiled engine (:mod:`.kernel`, :mod:`.compiled`; ~2.5-30x faster, depending
+on N) this is the reference it is tested against besides the scalar core, and the fallback
+where numba is missing or its checks fail. The module also holds what every engine shares:
+parameter merging (:func:`flight_params`), seed checks and the summary formatting
+(:func:`flight_summary`, :func:`crash_reason`, :func:`summary_metrics`).
+
 **Exactness contract.** For flight i the summary equals that of
 ``run_fast(load_config(profile, variant, seed_i, params_i, plan.gains), plan, record=False)``
 exactly. That holds because every floating-point operation of the scalar core is repeated
@@ -70,15 +76,13 @@ from crazyflie_sil.firmware.lpf2p import Lpf2p
 from crazyflie_sil.firmware.position_controller import make_position_controller
 from crazyflie_sil.flight.plan import FlightPlan
 from crazyflie_sil.model import Plant
-from crazyflie_sil.model.motors import MotorModel
-from crazyflie_sil.model.rigid_body import RigidBody
 from crazyflie_sil.sensing.noise import SensorNoise
 from crazyflie_sil.sim.timing import is_position_tick
 
 from .trig import Trig, backend
 
-__all__ = ["BatchEngine", "check_seeds", "first_position_tick", "flight_params",
-           "summary_metrics", "waypoint_directions"]
+__all__ = ["BatchEngine", "check_seeds", "crash_reason", "first_position_tick", "flight_params",
+           "flight_summary", "summary_metrics", "waypoint_directions"]
 
 _DEG = 180.0 / math.pi       # sim/onboard.py: rad → deg
 _DEG2RAD = math.pi / 180.0   # firmware/position_controller.py: deg → rad
@@ -154,6 +158,54 @@ def summary_metrics(overshoot: Sequence[float], xy2max: float, crash_reason: str
     tilt = math.degrees(math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * float(xy2max)))))
     return {"overshoot": over, "max_overshoot": max(over) if over else 0.0,
             "max_tilt_deg": round(tilt, 6), "crash_reason": crash_reason}
+
+
+def crash_reason(code: int, px: float, py: float, pz: float, bb_xy: float, bb_z: float
+                 ) -> str:
+    """``Plant._check_crash``'s message for crash ``code`` (position of the crashed state)."""
+    return {_NONFINITE: "non-finite state", _TILT: "tilt past 90 deg",
+            _BOX_X: f"left bounding box: x={px:.3f} m (limit ±{bb_xy:g} m)",
+            _BOX_Y: f"left bounding box: y={py:.3f} m (limit ±{bb_xy:g} m)",
+            _BOX_Z: f"left bounding box: z={pz:.3f} m (limit {bb_z:g} m)"}[code]
+
+
+def flight_summary(plan: FlightPlan, dt: float, status: str, reason: str, k_end: int,
+                   k_loop: int, t_first: int, t_start: Sequence[int], t_reached: Sequence[int],
+                   t_done: Sequence[int], entries: Sequence[int], overshoot: Sequence[float],
+                   xy2max: float, seed: int, params: Mapping[str, Any]) -> dict[str, Any]:
+    """One flight's summary from integer ticks (−1 = never): ``RunResult.to_dict()``'s
+    fields with ``Commander.summary``'s arithmetic (t = tick·dt, then differences, then
+    ``round(·, 6)``), plus the inputs and the sweep metrics. Shared by every engine so that
+    they format alike; ``k_end`` is the commander's end tick, ``k_loop`` ``run_fast``'s k."""
+    def t(tick: int) -> float | None:
+        return None if tick < 0 else tick * dt
+
+    def r(x: float | None) -> float | None:
+        return None if x is None or not math.isfinite(x) else round(x, 6)
+
+    t0 = t(t_first)
+    t_end = k_end * dt
+    flight_time = None if t0 is None else t_end - t0
+    wps = []
+    for i, w in enumerate(plan.waypoints):
+        ts = t(int(t_start[i]))
+        td = t(int(t_done[i]))
+        seg = None if ts is None or td is None else td - ts
+        wps.append({"index": i + 1, "position": list(w.position), "hold": w.hold,
+                    "t_start": r(ts), "t_reached": r(t(int(t_reached[i]))),
+                    "t_done": r(td), "time": r(seg),
+                    "restarts": max(int(entries[i]) - 1, 0)})
+    return {
+        "status": status,
+        "reason": reason,
+        "flight_time": r(flight_time),
+        "waypoints": wps,
+        "ticks": k_loop + 1,
+        "sim_time": round(k_loop * dt, 6),
+        "seed": seed,
+        "params": dict(params),
+        **summary_metrics(overshoot, xy2max, reason if status == "crashed" else None),
+    }
 
 
 def check_seeds(seeds: Sequence[object]) -> None:
@@ -283,33 +335,32 @@ class BatchEngine:
         self.gf = (gf.b0, gf.b1, gf.a1, gf.a2)
 
     def _setup_plant(self) -> None:
-        """Plant and noise constants, read from the core's own objects (their private
-        fields): recomputing ``kf = ct·ρ·D⁴/3600`` here could round differently if the
+        """Plant and noise constants, read from the core's own objects (their read-only
+        accessors): recomputing ``kf = ct·ρ·D⁴/3600`` here could round differently if the
         core ever changes its expression, and exactness would break silently."""
         vp = self.cfg.vehicle
-        motors = MotorModel(vp)
-        body = RigidBody(vp.mass, vp.ixx, vp.iyy, vp.izz, vp.gravity)
         plant = Plant(vp)
+        motors = plant.motors
+        body = plant.body
         self.dt = vp.dt
-        self.c3, self.c2, self.c1, self.c0 = motors._c3, motors._c2, motors._c1, motors._c0
-        self.kf = motors._kf
-        self.km = motors._km
-        self.kfd = motors._kf * motors._d
-        self.alpha = motors._alpha
-        self.max_step = motors._max_step
-        self.inv_m = body._inv_m
-        self.inv_i = np.array([[body._inv_ixx], [body._inv_iyy], [body._inv_izz]])
-        self.jj = np.array([[body._jx], [body._jy], [body._jz]])
+        self.c3, self.c2, self.c1, self.c0 = vp.rpm_poly  # MotorModel's coefficients
+        self.kf = motors.kf
+        self.km = motors.km
+        self.kfd = motors.kf * vp.arm_lever               # MotorModel.update's kf·d
+        self.alpha = motors.lag_alpha
+        self.max_step = motors.max_rpm_step
+        self.inv_m = body.inv_mass
+        self.inv_i = np.array(body.inv_inertia).reshape(3, 1)
+        self.jj = np.array(body.gyro_coupling).reshape(3, 1)
         self.gravity = body.gravity
-        self.mg = plant._mg
-        self.bb_xy = plant._bb_xy
-        self.bb_z = plant._bb_z
+        self.mg = plant.weight
+        self.bb_xy = vp.bbox_xy
+        self.bb_z = vp.bbox_z
         self.rk4 = vp.integrator == "rk4"
         noise = SensorNoise(self.cfg.sensing, 0, self.dt)
-        self.sigma = noise._sigma.copy()
-        self.gm_a = noise._a
-        self.gm_gain_sigma = math.sqrt(1.0 - noise._a * noise._a) * self.sigma \
-            if noise._a != 0.0 else None
+        self.sigma = noise.sigma
+        self.gm_a, gain = noise.gauss_markov
+        self.gm_gain_sigma = gain * self.sigma if self.gm_a != 0.0 else None
 
     def _setup_plan(self) -> None:
         plan = self.plan
@@ -1291,52 +1342,21 @@ class BatchEngine:
 
     def _crash_reason(self, code: int, j: int) -> str:
         px, py, pz = (float(v) for v in self.X[0:3, j])
-        bb, bz = self.bb_xy, self.bb_z
-        return {_NONFINITE: "non-finite state", _TILT: "tilt past 90 deg",
-                _BOX_X: f"left bounding box: x={px:.3f} m (limit ±{bb:g} m)",
-                _BOX_Y: f"left bounding box: y={py:.3f} m (limit ±{bb:g} m)",
-                _BOX_Z: f"left bounding box: z={pz:.3f} m (limit {bz:g} m)"}[code]
+        return crash_reason(code, px, py, pz, self.bb_xy, self.bb_z)
 
     def _summary(self, j: int, status: int, k_end: int, k_loop: int, reason: str
                  ) -> dict[str, Any]:
         """``RunResult.to_dict()`` fields (Commander.summary arithmetic) + sweep metrics."""
-        dt = self.dt
-
-        def t(tick: int) -> float | None:
-            return None if tick < 0 else tick * dt
-
-        def r(x: float | None) -> float | None:
-            return None if x is None or not math.isfinite(x) else round(x, 6)
-
-        t_first = t(int(self.t_first[j]))
-        t_end = k_end * dt
-        flight_time = None if t_first is None else t_end - t_first
-        wps = []
-        for i, w in enumerate(self.plan.waypoints):
-            ts = t(int(self.t_start[i, j]))
-            td = t(int(self.t_done[i, j]))
-            seg = None if ts is None or td is None else td - ts
-            wps.append({"index": i + 1, "position": list(w.position), "hold": w.hold,
-                        "t_start": r(ts), "t_reached": r(t(int(self.t_reached[i, j]))),
-                        "t_done": r(td), "time": r(seg),
-                        "restarts": max(int(self.entries[i, j]) - 1, 0)})
         over_j = self.overshoot[:, j].copy()
         i = int(self.index[j])
         if i < self.n_wp:  # the waypoint still active when the flight ended
             over_j[i] = max(over_j[i], float(self.ov_cur[j]))
         fid = int(self.fid[j])
-        return {
-            "status": _STATUS[status],
-            "reason": reason,
-            "flight_time": r(flight_time),
-            "waypoints": wps,
-            "ticks": k_loop + 1,
-            "sim_time": round(k_loop * dt, 6),
-            "seed": self.seeds[fid],
-            "params": dict(self.overrides[fid]),
-            **summary_metrics(over_j, float(self.xy2max[j]),
-                              reason if status == _CRASHED else None),
-        }
+        return flight_summary(self.plan, self.dt, _STATUS[status], reason, k_end, k_loop,
+                              int(self.t_first[j]), self.t_start[:, j].tolist(),
+                              self.t_reached[:, j].tolist(), self.t_done[:, j].tolist(),
+                              self.entries[:, j].tolist(), over_j.tolist(),
+                              float(self.xy2max[j]), self.seeds[fid], self.overrides[fid])
 
     # ------------------------------------------------------------------ the loop
     def run(self, progress: ProgressFn | None = None, progress_every: int = 250

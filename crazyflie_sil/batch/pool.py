@@ -119,7 +119,11 @@ class WorkerPool:
 
     def run(self, cfg: RunConfig, plan: FlightPlan, params: Sequence[dict[str, float]],
             seeds: Sequence[int], chunk: int = 256, progress: ProgressFn | None = None,
-            progress_every: int = 250) -> list[dict[str, Any]]:
+            progress_every: int = 250, engine: str = "vector", noise: str | None = None
+            ) -> list[dict[str, Any]]:
+        """The flights in contiguous slices, one per worker, on ``engine`` (``"vector"``:
+        :class:`~.engine.BatchEngine` with ``chunk``; ``"compiled"``:
+        :class:`~.compiled.CompiledEngine`, one thread, ``noise`` (None: its default))."""
         n = len(seeds)
         size = min(self.size, max(1, n))
         bounds = [round(i * n / size) for i in range(size + 1)]
@@ -129,8 +133,8 @@ class WorkerPool:
             self._job += 1
             jobs[self._job] = (i, lo, hi)
             self.workers[i].send(("run", self._job, cfg, plan, list(params[lo:hi]),
-                                  list(seeds[lo:hi]), chunk,
-                                  progress_every if progress else 0))
+                                  list(seeds[lo:hi]), chunk, progress_every if progress else 0,
+                                  engine, noise))
         results: dict[int, list[dict[str, Any]]] = {}
         cpu: dict[int, float] = {}
         done = dict.fromkeys(jobs, 0)

@@ -8,7 +8,8 @@ call the C library — the exact values :mod:`math` gives — at C-loop speed (s
 ufuncs passed :func:`~.trig.backend`'s check, and falls back to :mod:`math` for the rest.
 
 Protocol on stdin/stdout: length-prefixed pickles (see :func:`send`/:func:`recv`).
-Requests ``("run", job, cfg, plan, params, seeds, chunk, progress_every)`` or ``("exit",)``;
+Requests ``("run", job, cfg, plan, params, seeds, chunk, progress_every, engine, noise)``
+(engine ``"vector"`` or ``"compiled"``; noise: the compiled engine's) or ``("exit",)``;
 replies ``("ready", exact_ufuncs)``, ``("progress", job, done, total, tick)``,
 ``("result", job, summaries, cpu_seconds)``, ``("error", job, traceback_text)``.
 """
@@ -57,14 +58,20 @@ def main() -> int:
         msg = recv(inp)
         if msg is None or msg[0] == "exit":
             return 0
-        _, job, cfg, plan, params, seeds, chunk, every = msg
+        _, job, cfg, plan, params, seeds, chunk, every, kind, noise = msg
         try:
             def progress(done: int, total: int, k: int, _job: int = job) -> None:
                 send(out, ("progress", _job, done, total, k))
 
             cpu0 = time.process_time()
-            engine = BatchEngine(cfg, plan, params, seeds, chunk=chunk, trig=trig)
-            results = engine.run(progress if every else None, every or 250)
+            if kind == "compiled":  # one thread per worker: the pool is the parallelism
+                from crazyflie_sil.batch.compiled import CompiledEngine
+
+                results = CompiledEngine(cfg, plan, params, seeds, threads=1,
+                                         noise=noise).run(progress if every else None)
+            else:
+                engine = BatchEngine(cfg, plan, params, seeds, chunk=chunk, trig=trig)
+                results = engine.run(progress if every else None, every or 250)
             send(out, ("result", job, results, time.process_time() - cpu0))
         except BaseException as exc:  # reported to the parent, which re-raises
             send(out, ("error", job, "".join(traceback.format_exception(exc))))

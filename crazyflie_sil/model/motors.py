@@ -185,6 +185,29 @@ class MotorModel:
         tz = km * (w2 + w4 - w1 - w3)
         return kf * (w1 + w2 + w3 + w4), tx, ty, tz
 
+    # ------------------------------------------------------------------ constants
+    # Read-only, for code that re-implements ``update`` elsewhere (the batch's compiled
+    # kernel) and must use these exact floats rather than re-deriving them.
+    @property
+    def kf(self) -> float:
+        """Thrust per RPM² (N/RPM²): F_i = kf·RPM_i²."""
+        return self._kf
+
+    @property
+    def km(self) -> float:
+        """Spin torque per RPM² (N m/RPM²): τ_i = km·RPM_i²."""
+        return self._km
+
+    @property
+    def lag_alpha(self) -> float:
+        """Per-tick lag factor 1 − e^(−dt/tau); exactly 1.0 when there is no lag."""
+        return self._alpha
+
+    @property
+    def max_rpm_step(self) -> float:
+        """Ramp clamp |ΔRPM| per tick; ``math.inf`` when there is no ramp limit."""
+        return self._max_step
+
     # ------------------------------------------------------------------ read-outs
     @property
     def rpm(self) -> tuple[float, float, float, float]:

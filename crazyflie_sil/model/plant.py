@@ -239,6 +239,16 @@ class Plant:
         return self.motors.thrust
 
     @property
+    def body(self) -> RigidBody:
+        """The rigid body (its state and integrator constants)."""
+        return self._body
+
+    @property
+    def weight(self) -> float:
+        """m·g in N, the resting test's threshold (thrust·R33 < m·g stays on the ground)."""
+        return self._mg
+
+    @property
     def crashed(self) -> str | None:
         """First crash reason since ``reset``, or None."""
         return self._crashed

@@ -66,6 +66,24 @@ class RigidBody:
         self._jz = (ixx - iyy) / izz
         self.set_state((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
+    # ------------------------------------------------------------------ constants
+    # Read-only, for code that re-implements the integrators elsewhere (the batch's
+    # compiled kernel) and must use these exact floats rather than re-deriving them.
+    @property
+    def inv_mass(self) -> float:
+        """1/mass, as the integrators use it."""
+        return self._inv_m
+
+    @property
+    def inv_inertia(self) -> tuple[float, float, float]:
+        """(1/ixx, 1/iyy, 1/izz), as the integrators use them."""
+        return (self._inv_ixx, self._inv_iyy, self._inv_izz)
+
+    @property
+    def gyro_coupling(self) -> tuple[float, float, float]:
+        """(jx, jy, jz) of Euler's equations: p' = τx/ixx + jx·q·r, etc."""
+        return (self._jx, self._jy, self._jz)
+
     # ------------------------------------------------------------------ state access
     def set_state(
         self,

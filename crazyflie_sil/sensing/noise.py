@@ -71,7 +71,7 @@ class SensorNoise:
             block = white * self._sigma
         else:
             # Gauss–Markov: n_k = a n_{k-1} + sqrt(1 - a²) σ w_k (stationary std σ).
-            a, gain = self._a, math.sqrt(1.0 - self._a * self._a)
+            a, gain = self.gauss_markov
             block = np.empty_like(white)
             state = self._state
             for k in range(_BLOCK):
@@ -80,6 +80,16 @@ class SensorNoise:
             self._state = state
         self._rows = block.tolist()
         self._i = 0
+
+    @property
+    def sigma(self) -> np.ndarray:
+        """The 12 standard deviations (a copy), SI units, in noise-row order."""
+        return self._sigma.copy()
+
+    @property
+    def gauss_markov(self) -> tuple[float, float]:
+        """(a, sqrt(1 − a²)) of n_k = a·n_{k−1} + sqrt(1 − a²)·σ·w_k; a = 0 for white noise."""
+        return self._a, math.sqrt(1.0 - self._a * self._a)
 
     def sample(self) -> list[float]:
         """The next tick's 12 noise values."""

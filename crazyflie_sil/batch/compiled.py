@@ -1,0 +1,415 @@
+"""The compiled batch engine: :mod:`.kernel` over threads, with the summaries of the others.
+
+Why this shape:
+
+* **Parallelism**: the kernel releases the GIL, so plain threads fly flights on every core
+  of *this* process — no worker start-up, no pickling, one JIT cache load. Flights are
+  handed out in blocks of :data:`BLOCK` from a shared counter (dynamic, so a block of early
+  crashes does not leave a core idle); a thread flies its block, all lanes in lockstep
+  (:func:`~.kernel.fly_block`), to the end. Measured on 2 cores at N = 1024, this, numba's
+  ``prange`` (``mode="prange"``) and one single-thread engine per worker process
+  (:mod:`.pool`) are within noise of each other; threads are the simplest and balance
+  load best.
+* **Noise** is each flight's numpy ``Generator(PCG64(seed)).standard_normal`` stream
+  (``SensorNoise`` draws it; value-sequential, so any chunking gives its 2048-row blocks).
+  ``noise="numpy"`` draws it with numpy, from Python, ``chunk`` ticks per flight at a time;
+  ``noise="kernel"`` (the default) computes the same PCG64 and the same ziggurat inside the
+  kernel — ~70 instead of ~200 ns per flight-tick, the largest cost after the C library's
+  trigonometry — and is used only after :func:`kernel_normals_are_numpys` has checked it
+  against numpy in this process.
+* **Exactness** rests on the kernel (its docstring) and the C library: at first use
+  :func:`kernel_trig_is_exact` checks the compiled atan2/asin/sin/cos against :mod:`math`;
+  ``run_batch`` picks this engine only when they agree.
+
+The first call in a process loads the kernel from numba's cache (``cache=True``; compiled
+once per machine, ~15-20 s cold); :func:`warm_up` does it up front.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import threading
+import time
+from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor, wait
+from typing import Any
+
+import numpy as np
+
+from crazyflie_sil.config import RunConfig
+from crazyflie_sil.errors import ConfigError
+from crazyflie_sil.firmware import FirmwareController
+from crazyflie_sil.firmware.attitude_controller import AttitudeController
+from crazyflie_sil.firmware.controller import GYRO_LPF_SAMPLE_RATE
+from crazyflie_sil.firmware.lpf2p import Lpf2p
+from crazyflie_sil.firmware.position_controller import make_position_controller
+from crazyflie_sil.flight.plan import FlightPlan
+from crazyflie_sil.model import Plant
+from crazyflie_sil.sensing.noise import SensorNoise
+
+from . import kernel as K
+from .engine import (
+    ProgressFn,
+    check_seeds,
+    crash_reason,
+    first_position_tick,
+    flight_params,
+    flight_summary,
+    waypoint_directions,
+)
+
+__all__ = ["BLOCK", "CHUNK", "NOISE_SOURCES", "CompiledEngine", "default_noise",
+           "default_threads", "kernel_normals_are_numpys", "kernel_trig_is_exact", "warm_up"]
+
+BLOCK = 16
+"""Flights a thread flies together (the kernel's lanes): enough independent work for the
+CPU to overlap one flight's latency-bound chains with another's, few enough to balance 2-8
+threads over a few hundred flights."""
+CHUNK = 512
+"""``noise="numpy"``: ticks of normals drawn per flight at a time (48 KB)."""
+NOISE_SOURCES = ("kernel", "numpy")
+
+_STATUS = {K.COMPLETE: "complete", K.CRASHED: "crashed", K.TIMEOUT: "timeout"}
+_DEG = 180.0 / math.pi       # sim/onboard.py writes it so
+_DEG2RAD = math.pi / 180.0   # firmware/position_controller.py writes it so
+
+
+def default_threads(n_flights: int) -> int:
+    """Threads for ``n_flights``: one per usable core, but each with at least one block."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        cores = os.cpu_count() or 1
+    return max(1, min(cores, -(-n_flights // BLOCK)))
+
+
+def default_noise() -> str:
+    """``"kernel"`` when the kernel's generator matches numpy's here, else ``"numpy"``."""
+    return "kernel" if kernel_normals_are_numpys() else "numpy"
+
+
+class CompiledEngine:
+    """N independent flights of one plan, profile and firmware variant on the compiled
+    kernel; same constructor arguments and :meth:`run` result as :class:`.BatchEngine`.
+
+    ``threads``: flights flying at the same time, in blocks of :data:`BLOCK` (None =
+    :func:`default_threads`); ``mode``: ``"threads"`` or ``"prange"`` (numba's threads,
+    all flights chunk by chunk); ``noise``: see the module docstring (None =
+    :func:`default_noise`).
+    """
+
+    def __init__(self, cfg: RunConfig, plan: FlightPlan, params: Sequence[Mapping[str, Any]],
+                 seeds: Sequence[int], chunk: int = CHUNK, threads: int | None = None,
+                 mode: str = "threads", noise: str | None = None) -> None:
+        if len(params) != len(seeds):
+            raise ConfigError("seeds", f"{len(seeds)} seeds for {len(params)} parameter sets")
+        if mode not in ("threads", "prange"):
+            raise ValueError(f"mode: must be 'threads' or 'prange', got {mode!r}")
+        noise = default_noise() if noise is None else noise
+        if noise not in NOISE_SOURCES:
+            raise ValueError(f"noise: must be one of {NOISE_SOURCES}, got {noise!r}")
+        check_seeds(seeds)
+        self.cfg = cfg
+        self.plan = plan
+        self.n = len(seeds)
+        self.seeds = [int(s) for s in seeds]
+        self.overrides = [dict(p) for p in params]
+        self.chunk = max(1, int(chunk))
+        self.threads = default_threads(self.n) if threads is None else max(1, int(threads))
+        self.mode = mode
+        self.noise = noise
+        full = [flight_params(cfg, plan, p) for p in self.overrides]
+        try:  # the scalar controller validates the gyro cutoff: the same error
+            FirmwareController(cfg.firmware_variant, full[0] if full else None,
+                               cfg.gyro_lpf_hz)
+        except ValueError as exc:
+            raise ConfigError("gyro_lpf_hz", str(exc)) from exc
+        self._setup_firmware(full)
+        self._setup_constants()
+        self.S, self.IS = K.new_state(self.n)
+        self.P = (K.pcg_rows(self.seeds) if noise == "kernel"
+                  else np.zeros((self.n, K.N_PCG), dtype=np.uint64))
+        nw = len(plan.waypoints)
+        cols = (nw + 7) // 8 * 8  # whole cache lines per flight (threads: no false sharing)
+        self.t_start = np.full((self.n, cols), -1, dtype=np.int64)
+        self.t_reached = np.full((self.n, cols), -1, dtype=np.int64)
+        self.t_done = np.full((self.n, cols), -1, dtype=np.int64)
+        self.entries = np.zeros((self.n, cols), dtype=np.int64)
+        self.over = np.zeros((self.n, cols))
+
+    # ------------------------------------------------------------------ set-up
+    def _setup_firmware(self, full: list[dict[str, float]]) -> None:
+        """Gains and limits per flight from the scalar stage objects built from each flight's
+        parameter tree (so derived limits like ``max(zVelMax, 0.5)·1.1`` are the core's),
+        and a check of what the kernel hard-codes (filters, dts, attitude PID set-up)."""
+        variant = self.cfg.firmware_variant
+        n = len(full)
+        self.G = np.zeros((n, K.N_PIDS, K.N_FIELDS))
+        self.L = np.zeros((n, K.N_LIMITS))
+        self.idle = np.zeros(n, dtype=np.int64)
+        self.pf: tuple[float, ...] | None = None
+        self.pos_dt = self.att_dt = self.thrust_scale = 0.0
+        seen: dict[tuple[tuple[str, float], ...], int] = {}
+        for j, f in enumerate(full):
+            key = tuple(sorted(f.items()))
+            if key in seen:  # e.g. a tuner's K seeds of one candidate
+                i = seen[key]
+                self.G[j] = self.G[i]
+                self.L[j] = self.L[i]
+                self.idle[j] = self.idle[i]
+                continue
+            seen[key] = j
+            pos = make_position_controller(variant, f)
+            att = AttitudeController(variant, f)
+            pids = (pos.pid_x, pos.pid_y, pos.pid_z, pos.pid_vx, pos.pid_vy, pos.pid_vz,
+                    att.pid_roll, att.pid_pitch, att.pid_yaw, att.pid_roll_rate,
+                    att.pid_pitch_rate, att.pid_yaw_rate)
+            for i, p in enumerate(pids):
+                self.G[j, i] = (p.kp, p.ki, p.kd, p.kff, p.i_limit, p.output_limit)
+            if j == 0:
+                d = pos.pid_x.d_filter
+                self.pf = (d.b0, d.b1, d.b2, d.a1, d.a2)
+                self.pos_dt = pos.pid_x.dt
+                self.att_dt = att.pid_roll.dt
+                self.thrust_scale = pos.thrust_scale
+            for p in pids[:6]:
+                d = p.d_filter
+                if (not p.enable_d_filter or (d.b0, d.b1, d.b2, d.a1, d.a2) != self.pf
+                        or p.dt != self.pos_dt or p.is_yaw_angle):
+                    raise NotImplementedError("compiled batch: position/velocity PIDs differ "
+                                              "from the firmware's set-up")
+            for p in pids[6:]:  # what FirmwareController's inlined PIDs assume
+                if (p.enable_d_filter or p.output_limit != 0.0 or p.i_limit == 0.0
+                        or p.dt != self.att_dt):
+                    raise NotImplementedError("compiled batch: unexpected attitude PID set-up")
+            if pos.thrust_scale != self.thrust_scale:
+                raise NotImplementedError("compiled batch: thrust scales differ")
+            self.L[j] = (pos.thrust_base, pos.thrust_min, pos.roll_limit, pos.pitch_limit)
+            self.idle[j] = int(f["powerDist.idleThrust"])
+
+    def _setup_constants(self) -> None:
+        """The batch's shared constants, from the core objects' public read-outs."""
+        cfg, plan = self.cfg, self.plan
+        vp = cfg.vehicle
+        plant = Plant(vp)
+        motors, body = plant.motors, plant.body
+        dt = vp.dt
+        noise = SensorNoise(cfg.sensing, 0, dt)
+        gm_a, gm_gain = noise.gauss_markov
+        self.sig = noise.sigma
+        self.gms = gm_gain * self.sig            # SensorNoise._refill's gain·σ
+        hz = cfg.gyro_lpf_hz
+        gf = Lpf2p(GYRO_LPF_SAMPLE_RATE, hz)     # FirmwareController's gyro filter
+        c3, c2, c1, c0 = vp.rpm_poly             # MotorModel's coefficients
+        inv_ixx, inv_iyy, inv_izz = body.inv_inertia
+        jx, jy, jz = body.gyro_coupling
+        assert self.pf is not None
+        b0, b1, b2, a1, a2 = self.pf
+        self.wp = np.array([w.position for w in plan.waypoints], dtype=float)
+        self.wdir = np.ascontiguousarray(waypoint_directions(plan))
+        self.hold = np.array([round(w.hold / dt) for w in plan.waypoints], dtype=np.int64)
+        self.c = K.Constants(
+            new=cfg.firmware_variant == "2026.08", rk4=vp.integrator == "rk4",
+            gyro_on=hz > 0.0, correlated=gm_a != 0.0,
+            inline_noise=self.noise == "kernel", dt=dt, pos_dt=self.pos_dt,
+            att_dt=self.att_dt, thrust_scale=self.thrust_scale, pf_b0=b0, pf_b1=b1,
+            pf_b2=b2, pf_a1=a1, pf_a2=a2, gf_b0=gf.b0, gf_b1=gf.b1, gf_a1=gf.a1, gf_a2=gf.a2,
+            c3=c3, c2=c2, c1=c1, c0=c0, kf=motors.kf, km=motors.km, arm=vp.arm_lever,
+            alpha=motors.lag_alpha, max_step=motors.max_rpm_step, inv_m=body.inv_mass,
+            inv_ixx=inv_ixx, inv_iyy=inv_iyy, inv_izz=inv_izz, jx=jx, jy=jy, jz=jz,
+            gravity=body.gravity, mg=plant.weight, bb_xy=vp.bbox_xy, bb_z=vp.bbox_z,
+            gm_a=gm_a, tol2=plan.tolerance * plan.tolerance, yaw_sp=plan.yaw_deg,
+            max_tick=int(round(plan.timeout / dt)), k_first=first_position_tick(),
+            deg=_DEG, deg2rad=_DEG2RAD)
+
+    # ------------------------------------------------------------------ flying
+    def _kernel_args(self) -> tuple[Any, ...]:
+        return (self.S, self.IS, self.G, self.L, self.idle, self.t_start, self.t_reached,
+                self.t_done, self.entries, self.over, self.wp, self.wdir, self.hold,
+                self.sig, self.gms, self.c)
+
+    def _fly_block(self, lo: int, hi: int, white: np.ndarray | None) -> None:
+        """Flights lo … hi−1 from tick 0 to their ends."""
+        cols = np.arange(lo, hi, dtype=np.int64)
+        args = self._kernel_args()
+        if self.noise == "kernel":  # the whole block in one GIL-free call
+            K.fly_block(cols, self.P, *args)
+            return
+        assert white is not None
+        rngs = [np.random.Generator(np.random.PCG64(s)) for s in self.seeds[lo:hi]]
+        done = self.IS[:, K.DONE]
+        k0 = 0
+        while len(cols):
+            for i, j in enumerate(cols.tolist()):
+                rngs[j - lo].standard_normal(out=white[i])
+            K.fly_chunk(cols, k0, self.chunk, white, self.P, *args)
+            k0 += self.chunk
+            cols = cols[done[cols] == 0]
+
+    def _run_threads(self, progress: ProgressFn | None) -> None:
+        n = self.n
+        starts = list(range(0, n, BLOCK))
+        lock = threading.Lock()
+        state = {"next": 0, "finished": 0, "stop": False}
+
+        def worker() -> None:
+            white = np.empty((BLOCK, self.chunk, 12)) if self.noise == "numpy" else None
+            while True:
+                with lock:
+                    b = state["next"]
+                    state["next"] += 1
+                if b >= len(starts) or state["stop"]:
+                    return
+                lo = starts[b]
+                hi = min(lo + BLOCK, n)
+                self._fly_block(lo, hi, white)
+                with lock:
+                    state["finished"] += hi - lo
+
+        if self.threads == 1 and progress is None:
+            worker()
+            return
+        with ThreadPoolExecutor(self.threads) as ex:
+            futures = [ex.submit(worker) for _ in range(self.threads)]
+            try:
+                pending = set(futures)
+                while pending:
+                    _, pending = wait(pending, timeout=0.25)
+                    if progress is not None and pending:
+                        done = self.IS[:, K.DONE] != 0
+                        ticks = int(self.IS[done, K.K_LOOP].max()) if done.any() else 0
+                        progress(state["finished"], n, ticks)
+            finally:
+                state["stop"] = True  # e.g. KeyboardInterrupt: no new blocks
+            for f in futures:
+                f.result()  # re-raise a worker's exception here
+
+    def _run_prange(self, progress: ProgressFn | None) -> None:
+        n = self.n
+        rngs = [np.random.Generator(np.random.PCG64(s)) for s in self.seeds]
+        nt = self.chunk if self.noise == "numpy" else self.c.max_tick + 1
+        white = np.empty((n, self.chunk if self.noise == "numpy" else 1, 12))
+        cols = np.arange(n, dtype=np.int64)
+        args = self._kernel_args()
+        done = self.IS[:, K.DONE]
+        k0 = 0
+
+        def draw(lo: int) -> None:
+            for i, j in enumerate(cols[lo:lo + BLOCK].tolist()):
+                rngs[j].standard_normal(out=white[lo + i])
+
+        with ThreadPoolExecutor(self.threads) as ex:
+            while len(cols):
+                if self.noise == "numpy":
+                    list(ex.map(draw, range(0, len(cols), BLOCK)))
+                K.fly_chunk_parallel(cols, k0, nt, white, self.P, *args)
+                k0 += nt
+                cols = cols[done[cols] == 0]
+                if progress is not None:
+                    progress(n - len(cols), n, k0)
+
+    def run(self, progress: ProgressFn | None = None) -> list[dict[str, Any]]:
+        """Fly every flight to its end; summaries in input order. ``progress(done, total,
+        tick)`` is called now and then (from this thread)."""
+        if self.n:
+            if self.mode == "prange":
+                self._run_prange(progress)
+            else:
+                self._run_threads(progress)
+        out = [self._summary(j) for j in range(self.n)]
+        if progress is not None:
+            progress(self.n, self.n, max((r["ticks"] for r in out), default=1) - 1)
+        return out
+
+    def _summary(self, j: int) -> dict[str, Any]:
+        iv = self.IS[j]
+        nw = len(self.plan.waypoints)
+        status = int(iv[K.STATUS])
+        reason = ""
+        if status == K.TIMEOUT:
+            reason = f"plan not complete after timeout {self.plan.timeout:g} s"
+        elif status == K.CRASHED:
+            px, py, pz = (float(v) for v in self.S[j, K.PX:K.PZ + 1])
+            reason = crash_reason(int(iv[K.CRASH]), px, py, pz, self.c.bb_xy, self.c.bb_z)
+        return flight_summary(
+            self.plan, self.c.dt, _STATUS[status], reason, int(iv[K.K_END]),
+            int(iv[K.K_LOOP]), int(iv[K.T_FIRST]), self.t_start[j, :nw].tolist(),
+            self.t_reached[j, :nw].tolist(), self.t_done[j, :nw].tolist(),
+            self.entries[j, :nw].tolist(), self.over[j, :nw].tolist(),
+            float(self.S[j, K.XY2MAX]), self.seeds[j], self.overrides[j])
+
+
+
+# ---------------------------------------------------------------------- checks, warm-up
+_TRIG_OK: bool | None = None
+_NORMALS_OK: bool | None = None
+
+
+def kernel_trig_is_exact() -> bool:
+    """Do the compiled atan2/asin/sin/cos (as the kernel calls them) return :mod:`math`'s
+    bits here? Checked once per process on ~50,000 arguments like the simulator's
+    (near-level and arbitrary attitudes, half angles, wide angles)."""
+    global _TRIG_OK
+    if _TRIG_OK is None:
+        rng = np.random.Generator(np.random.PCG64(20260822))
+        m = 8000
+        q = rng.normal(0.0, 1.0, (4, m))
+        q /= np.sqrt((q * q).sum(axis=0))
+        w, x, y, z = q
+        ys = np.concatenate([2.0 * (w * x + y * z), 2.0 * (w * z + x * y),
+                             rng.normal(0.0, 0.05, m), rng.uniform(-math.pi, math.pi, m),
+                             rng.normal(0.0, 1e-4, m), rng.uniform(-8.0, 8.0, m)])
+        xs = np.concatenate([1.0 - 2.0 * (x * x + y * y), 1.0 - 2.0 * (y * y + z * z),
+                             1.0 - np.abs(rng.normal(0.0, 0.05, m)),
+                             rng.uniform(-1.0, 1.0, m), rng.uniform(0.5, 1.0, m),
+                             rng.uniform(-2.0, 2.0, m)])
+        out = np.empty((6, len(ys)))
+        K.trig_probe(ys, xs, out)
+        yl, xl = ys.tolist(), xs.tolist()
+        sl = [min(1.0, max(-1.0, v)) for v in yl]
+        hl = [0.5 * v for v in yl]
+        expect = np.array([list(map(math.atan2, yl, xl)), list(map(math.asin, sl)),
+                           list(map(math.sin, hl)), list(map(math.cos, hl)),
+                           list(map(math.sin, yl)), list(map(math.cos, yl))])
+        _TRIG_OK = bool(np.array_equal(out, expect))
+    return _TRIG_OK
+
+
+
+
+def kernel_normals_are_numpys() -> bool:
+    """Does the kernel's generator (:func:`.kernel.normals_probe`) give numpy's
+    ``Generator(PCG64(seed)).standard_normal`` values here? Checked once per process on
+    16 streams × 50,000 normals (the ziggurat's rare paths — wedge rejections ~1 %, tail
+    ~0.03 % — occur hundreds of times)."""
+    global _NORMALS_OK
+    if _NORMALS_OK is None:
+        seeds = list(range(7, 7 + 16))
+        got = np.empty((16, 50_000))
+        if K.HAVE_ZIGGURAT:
+            K.normals_probe(K.pcg_rows(seeds), got)
+        want = np.array([np.random.Generator(np.random.PCG64(s)).standard_normal(50_000)
+                         for s in seeds])
+        _NORMALS_OK = K.HAVE_ZIGGURAT and bool(np.array_equal(got, want))
+    return _NORMALS_OK
+
+
+def warm_up() -> float:
+    """Load (or, the first time on a machine, compile) every kernel entry point now and run
+    the exactness checks; returns the seconds it took. numba compiles per argument types,
+    not values, so one tiny flight per entry point suffices."""
+    from crazyflie_sil.config import load_config
+    from crazyflie_sil.flight.plan import load_plan
+
+    t0 = time.perf_counter()
+    kernel_trig_is_exact()
+    kernel_normals_are_numpys()
+    plan = dataclasses.replace(load_plan("B"), timeout=0.02)
+    cfg = load_config("lab4", None, 0, None, plan.gains)
+    for noise in NOISE_SOURCES:
+        for mode in ("threads", "prange"):
+            CompiledEngine(cfg, plan, [{}], [0], chunk=8, threads=1, mode=mode,
+                           noise=noise).run()
+    return time.perf_counter() - t0
