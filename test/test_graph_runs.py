@@ -208,8 +208,7 @@ def test_plan_a_streams_are_equal_tick_for_tick(plan_a_runs):
     assert stream_differences(fast_bag, multi_bag, STREAMS) == {}
     assert stream_differences(fast_bag, inproc_bag, GROUND_TRUTH) == {}
     # (every stream of an in-process run against the fast path: the short-plan test above)
-    assert stream_differences(inproc_bag, multi_bag, GROUND_TRUTH + [
-        "/cf1/ground_truth/twist", "/cf1/ground_truth/accel"]) == {}
+    assert stream_differences(inproc_bag, multi_bag, STREAMS) == {}
 
 
 def test_plan_a_children_bind_loopback_only(plan_a_runs):

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
+from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -23,7 +23,6 @@ from std_msgs.msg import String
 from crazyflie_sil.config import load_config
 from crazyflie_sil.flight.plan import load_plan, plan_from_dict
 from crazyflie_sil.model import Plant
-from crazyflie_sil.model.frames import rotate
 from crazyflie_sil.nodes import wire
 from crazyflie_sil.nodes.commander import CommanderNode
 from crazyflie_sil.nodes.controller import ControllerNode
@@ -31,7 +30,7 @@ from crazyflie_sil.nodes.plant import EXIT_REFUSED, PlantNode
 from crazyflie_sil.nodes.recorder import RecorderNode
 from crazyflie_sil.nodes.sensors import SensorsNode
 from crazyflie_sil.nodes.testing import private_domain, ros_context, spin_until
-from crazyflie_sil.sensing.estimator import OdomFields, Sensors
+from crazyflie_sil.sensing.estimator import OdomFields, Sensors, truth_fields
 from crazyflie_sil.sim.onboard import OnboardController
 from crazyflie_sil.sim.timing import is_position_tick
 
@@ -121,8 +120,7 @@ class MotorScript:
 
 
 def _plant_peer(ctx):
-    peer = Peer(ctx, {wire.CLOCK: Clock, wire.GT_TWIST: TwistStamped,
-                      wire.GT_ACCEL: AccelStamped, wire.PLANT_STATUS: String,
+    peer = Peer(ctx, {wire.CLOCK: Clock, wire.GT_ODOM: Odometry, wire.PLANT_STATUS: String,
                       wire.GT_ROTORS: JointState}, {wire.MOTORS: JointState})
     peer.announce("sensors", "controller")
     return peer
@@ -150,13 +148,14 @@ def test_plant_resends_t0_then_steps_to_the_plan_timeout(ros, tmp_path):
     for _ in range(50):
         ref.step((50000.0,) * 4)
     assert plant.plant.position == ref.position and plant.plant.velocity == ref.velocity
-    last = peer.got[wire.GT_TWIST][-1]
+    last = peer.got[wire.GT_ODOM][-1]
     assert _stamp(last) == 50 * DT_NS
-    assert (last.twist.linear.x, last.twist.linear.y, last.twist.linear.z) == ref.velocity
-    assert (last.twist.angular.x, last.twist.angular.y, last.twist.angular.z) == \
-        rotate(ref.quaternion, ref.omega)
-    acc = peer.got[wire.GT_ACCEL][-1].accel.linear
-    assert (acc.x, acc.y, acc.z) == ref.acceleration
+    truth = truth_fields(ref.position, ref.velocity, ref.quaternion, ref.omega)
+    p, o, tw = last.pose.pose.position, last.pose.pose.orientation, last.twist.twist
+    assert (p.x, p.y, p.z) == truth.position
+    assert (o.w, o.x, o.y, o.z) == truth.orientation
+    assert (tw.linear.x, tw.linear.y, tw.linear.z) == truth.linear  # body frame
+    assert (tw.angular.x, tw.angular.y, tw.angular.z) == truth.angular
 
 
 def test_plant_stalls_naming_the_missing_topic(ros, tmp_path):
@@ -195,7 +194,7 @@ def test_plant_reports_a_crash_and_paces_at_real_time(ros, tmp_path):
     sim = end["tick"] * 0.002
     assert end["wall_time"] >= 0.95 * sim  # paced: not faster than real time
     # the crashed state is not published: ground truth stops at the tick before
-    assert _stamp(peer.got[wire.GT_TWIST][-1]) == (end["tick"] - 1) * DT_NS
+    assert _stamp(peer.got[wire.GT_ODOM][-1]) == (end["tick"] - 1) * DT_NS
 
 
 def test_a_second_plant_in_the_namespace_is_refused(ros, tmp_path):
@@ -224,8 +223,7 @@ def test_plant_does_not_start_without_its_recorder(ros, tmp_path):
     """record: true and nobody records /clock and the rotors: no t_0, a message, no 'ended'
     (a plant that never ran must not end anyone else's run)."""
     ctx, ex = ros
-    peer = Peer(ctx, {wire.GT_TWIST: TwistStamped, wire.GT_ACCEL: AccelStamped,
-                      wire.GT_ODOM: Odometry, wire.PLANT_STATUS: String}, {})
+    peer = Peer(ctx, {wire.GT_ODOM: Odometry, wire.PLANT_STATUS: String}, {})
     peer.announce("sensors", "controller", "commander")
     plant = PlantNode(context=ctx, use_global_arguments=False, cli_args=[
         "--ros-args", "-p", f"plan:={_plan_file(tmp_path)}", "-p", "startup_timeout_s:=0.3"])
@@ -242,40 +240,37 @@ def test_sensors_answer_each_stamp_once_with_the_core_values(ros):
     ctx, ex = ros
     cfg = load_config("lab4", seed=3)
     peer = Peer(ctx, {wire.ODOM: Odometry, wire.IMU: Imu},
-                {wire.GT_ODOM: Odometry, wire.GT_TWIST: TwistStamped,
-                 wire.GT_ACCEL: AccelStamped})
+                {wire.GT_ODOM: Odometry})
     sensors = SensorsNode(context=ctx, **_args("-p", "with_commander:=false", "-p", "seed:=3"))
     for n in (peer, sensors):
         ex.add_node(n)
     spin_until(ex, sensors.gate_open, what="sensors to match the scripted reader")
     states = []
     for k in (0, 0, 1, 2, 1, 3):  # t_0 re-sent, tick 1 repeated late
-        pos, vel, acc = (0.1 * k, 0.0, 0.5), (0.2, -0.1 * k, 0.0), (0.0, 0.0, 0.1 * k)
+        pos, lin = (0.1 * k, 0.0, 0.5), (0.2, -0.1 * k, 0.01 * k * k)
         quat = (0.99, 0.0, 0.1, 0.0)
-        states.append((k, pos, vel, quat, (0.01, 0.02, 0.03 * k), acc))
+        states.append((k, pos, lin, quat, (0.01, 0.02, 0.03 * k)))
         gt = Odometry()
         gt.header.frame_id, gt.child_frame_id = "map", "body"  # any frame ids decode
-        p, o, w = gt.pose.pose.position, gt.pose.pose.orientation, gt.twist.twist.angular
+        p, o = gt.pose.pose.position, gt.pose.pose.orientation
+        v, w = gt.twist.twist.linear, gt.twist.twist.angular
         p.x, p.y, p.z = pos
         o.w, o.x, o.y, o.z = quat
+        v.x, v.y, v.z = lin
         w.x, w.y, w.z = states[-1][4]
-        tw, ac = TwistStamped(), AccelStamped()
-        tw.twist.linear.x, tw.twist.linear.y, tw.twist.linear.z = vel
-        ac.accel.linear.x, ac.accel.linear.y, ac.accel.linear.z = acc
-        for topic, msg in ((wire.GT_TWIST, tw), (wire.GT_ODOM, gt), (wire.GT_ACCEL, ac)):
-            peer.pub[topic].publish(_set_stamp(msg, k * DT_NS))
+        peer.pub[wire.GT_ODOM].publish(_set_stamp(gt, k * DT_NS))
         spin_until(ex, lambda k=k: sensors.last >= k, what=f"tick {k}")
     spin_until(ex, lambda: len(peer.got[wire.ODOM]) >= 4 and len(peer.got[wire.IMU]) >= 4,
                what="four estimates")
     assert [_stamp(m) for m in peer.got[wire.ODOM]] == [k * DT_NS for k in range(4)]
     ref = Sensors(cfg.sensing, 3, cfg.vehicle.dt, cfg.vehicle.gravity)
     seen = set()
-    for (k, pos, vel, quat, omega, acc) in states:
+    for (k, pos, lin, quat, omega) in states:
         if k in seen:
             continue
         seen.add(k)
-        est = ref.measure(pos, vel, quat, omega)
-        imu = ref.imu(est, quat, acc)
+        est = ref.measure(pos, quat, lin, omega)
+        imu = ref.imu(est, quat)
         odom, im = peer.got[wire.ODOM][k], peer.got[wire.IMU][k]
         p, o = odom.pose.pose.position, odom.pose.pose.orientation
         assert (p.x, p.y, p.z) == est.position and (o.w, o.x, o.y, o.z) == est.orientation

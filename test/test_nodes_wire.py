@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 import pytest
-from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped, Vector3Stamped
+from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
@@ -78,9 +78,6 @@ def test_decoders_read_messages_of_other_publishers():
     ps.pose.orientation.w = 1.0
     assert wire.decode_pose_stamped(serialize_message(ps))[1] == (0.0, 2.0, 0.0, 0.0, 0.0,
                                                                   0.0, 1.0)
-    tw = TwistStamped()
-    tw.twist.linear.x, tw.twist.angular.z = 1.0, 2.0
-    assert wire.decode_vector_pair(serialize_message(tw))[1] == (1.0, 0.0, 0.0, 0.0, 0.0, 2.0)
 
 
 @pytest.mark.parametrize("yaw_deg", [0.0, 30.0, -90.0, 179.0])
@@ -112,9 +109,6 @@ def test_other_messages_decode_with_rclpy():
     assert imu.linear_acceleration.z == 9.81 and imu.header.frame_id == "cf1/base_link"
     v = deserialize_message(ENC.vector_body(T, (1.0, 2.0, 3.0)), Vector3Stamped)
     assert (v.vector.x, v.header.frame_id) == (1.0, "cf1/base_link")
-    a = deserialize_message(ENC.vector_pair(T, (1.0, 2.0, 3.0), (0.0, 0.0, 0.0)),
-                            AccelStamped)
-    assert a.accel.linear.z == 3.0 and a.header.frame_id == "world"
     assert wire.stamp_of(ENC.clock(T)) == T
 
 

@@ -54,14 +54,23 @@ def test_negative_sigma_is_refused_by_name():
 def test_sensors_reset_reproduces_and_imu_reads_gravity_at_rest():
     s = Sensors(NoiseParams(), 9, 0.002)
     q = (1.0, 0.0, 0.0, 0.0)
-    first = s.measure((0, 0, 0), (0, 0, 0), q, (0, 0, 0))
+    first = s.measure((0, 0, 0), q, (0, 0, 0), (0, 0, 0))
     s.reset()
-    assert s.measure((0, 0, 0), (0, 0, 0), q, (0, 0, 0)) == first
+    assert s.measure((0, 0, 0), q, (0, 0, 0), (0, 0, 0)) == first
     quiet = Sensors(NoiseParams(0, 0, 0, 0), 0, 0.002)
-    est = quiet.measure((1, 2, 3), (0.5, 0, 0), q, (0, 0, 0))
-    imu = quiet.imu(est, q, (0.0, 0.0, 0.0))
+    est = quiet.measure((1, 2, 3), q, (0.5, 0, 0), (0, 0, 0))
+    imu = quiet.imu(est, q)
     assert est.position == (1, 2, 3) and est.linear == (0.5, 0.0, 0.0)
-    assert imu.linear_acceleration == (0.0, 0.0, 9.81)
+    assert imu.linear_acceleration == (0.0, 0.0, 9.81)  # first tick: no Δv yet
+    # then the mean acceleration over the tick: +0.2 m/s in x over 2 ms = 100 m/s²
+    est = quiet.measure((1, 2, 3), q, (0.7, 0, 0), (0, 0, 0))
+    ax, ay, az = quiet.imu(est, q).linear_acceleration
+    assert ax == pytest.approx(100.0) and ay == 0.0 and az == 9.81
+
+
+def test_imu_needs_a_measure_first():
+    with pytest.raises(RuntimeError, match="before Sensors.measure"):
+        Sensors(NoiseParams(), 0, 0.002).imu(None, (1.0, 0.0, 0.0, 0.0))
 
 
 def test_vectorised_conversions_equal_the_scalar_ones_bit_for_bit():
@@ -71,15 +80,26 @@ def test_vectorised_conversions_equal_the_scalar_ones_bit_for_bit():
     quats /= np.linalg.norm(quats, axis=1, keepdims=True)
     vecs = rng.normal(size=(500, 3)) * 3.0
     s = Sensors(NoiseParams(), 0, 0.002)
-    est = s.measure((0, 0, 0), (0, 0, 0), (1.0, 0.0, 0.0, 0.0), (0, 0, 0))
     many_v = truth_linear_many(quats, vecs)
-    many_f = imu_specific_force_many(quats, vecs, 9.81)
     many_r = rotate_many(quats, vecs)
+    world = []
+    imu = []
     for i in range(500):
         q, v = tuple(quats[i]), tuple(vecs[i])
-        assert truth_fields((0, 0, 0), v, q, (0, 0, 0)).linear == tuple(many_v[i])
-        assert s.imu(est, q, v).linear_acceleration == tuple(many_f[i])
+        truth = truth_fields((0, 0, 0), v, q, (0, 0, 0))
+        assert truth.linear == tuple(many_v[i])
         assert rotate(q, v) == tuple(many_r[i])
+        est = s.measure(truth.position, q, truth.linear, truth.angular)
+        world.append(s.velocity_world)
+        imu.append(s.imu(est, q).linear_acceleration)
+    world = np.array(world)
+    # one block, and the same ticks split in two blocks (the fast path flushes in blocks)
+    many_f = imu_specific_force_many(quats, world, None, 0.002, 9.81)
+    split = np.vstack([imu_specific_force_many(quats[:200], world[:200], None, 0.002, 9.81),
+                       imu_specific_force_many(quats[200:], world[200:], world[199],
+                                               0.002, 9.81)])
+    for i in range(500):
+        assert imu[i] == tuple(many_f[i]) == tuple(split[i])
 
 
 def test_frames_round_trip():

@@ -1,8 +1,7 @@
 """The ``plant`` node: owns simulated time and wraps :class:`crazyflie_sil.model.Plant`.
 
-Lockstep (design.md §5): for tick k it publishes ``/clock`` = t_k, ``ground_truth/odom``,
-``ground_truth/rotors`` and the two ground-truth vectors the sensors need
-(``ground_truth/twist``, ``ground_truth/accel``), all stamped t_k, then waits for ``motors``
+Lockstep (design.md §5): for tick k it publishes ``/clock`` = t_k, ``ground_truth/odom`` and
+``ground_truth/rotors``, all stamped t_k, then waits for ``motors``
 stamped t_k — and, on position ticks with a commander, for ``cmd_position`` stamped t_k,
 which guarantees that a ``flight_status`` the commander sent for that tick has arrived —
 before it integrates to t_{k+1}. The order of the checks after the controller is the fast
@@ -26,14 +25,13 @@ import sys
 import time
 from typing import Any
 
-from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
+from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from crazyflie_sil.model import Plant
-from crazyflie_sil.model.frames import rotate
 from crazyflie_sil.nodes import wire
 from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimNode, main_for
 from crazyflie_sil.nodes.params import declare, declare_common, declare_plan, declare_vehicle
@@ -44,7 +42,6 @@ WAITING, RUNNING, ENDED, REFUSED = "waiting", "running", "ended", "refused"
 EXIT_REFUSED = 3
 READY_LINE = "plant ready"
 """Logged once the plant's DDS participant and endpoints exist (the launcher waits for it)."""
-_ZERO3 = (0.0, 0.0, 0.0)
 
 
 class PlantNode(SimNode):
@@ -75,8 +72,6 @@ class PlantNode(SimNode):
         self.max_ticks = int(round(self.plan.timeout / vehicle.dt))
         r = self.record
         self.pub_clock = self.stream_publisher(Clock, wire.CLOCK, 0, r)
-        self.pub_twist = self.stream_publisher(TwistStamped, wire.GT_TWIST, 1, r)
-        self.pub_accel = self.stream_publisher(AccelStamped, wire.GT_ACCEL, 1, r)
         self.pub_odom = self.stream_publisher(Odometry, wire.GT_ODOM, 1, r)
         self.pub_rotors = self.stream_publisher(JointState, wire.GT_ROTORS, 0, r)
         self.pub_status = self.latched_publisher(wire.PLANT_STATUS)
@@ -191,8 +186,6 @@ class PlantNode(SimNode):
         pos, vel, quat, omega = p.position, p.velocity, p.quaternion, p.omega
         truth = truth_fields(pos, vel, quat, omega)
         enc = self.enc
-        self.pub_twist.send(enc.vector_pair(t, vel, rotate(quat, omega)))
-        self.pub_accel.send(enc.vector_pair(t, p.acceleration, _ZERO3))
         self.pub_odom.send(enc.odometry(t, truth.position, truth.orientation,
                                               truth.linear, truth.angular))
         self.pub_rotors.send(enc.rotors(t, p.rotor_speed, p.rotor_thrust))

@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped, Vector3Stamped
+from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
@@ -63,12 +63,10 @@ RECORDED: tuple[tuple[str, Any, bool], ...] = (
     (wire.ATTITUDE_SETPOINT, Vector3Stamped, False),
     (wire.RATE_SETPOINT, Vector3Stamped, False),
     (wire.FLIGHT_STATUS, String, True),
-    (wire.GT_TWIST, TwistStamped, False),
-    (wire.GT_ACCEL, AccelStamped, False),
     (wire.PLANT_STATUS, String, True),
     (wire.FLIGHT_RESULT, String, True),
 )
-_PLANT_TOPICS = (wire.CLOCK, wire.GT_ODOM, wire.GT_ROTORS, wire.GT_TWIST, wire.GT_ACCEL)
+_PLANT_TOPICS = (wire.CLOCK, wire.GT_ODOM, wire.GT_ROTORS)
 _PER_TICK = (wire.ODOM, wire.IMU, wire.MOTORS, wire.ATTITUDE_SETPOINT, wire.RATE_SETPOINT)
 _PER_POSITION_TICK = (wire.CMD_POSITION, wire.VELOCITY_SETPOINT)
 _FLUSH_SIM_NS = 500_000_000

@@ -194,10 +194,11 @@ def stream_differences(bag_a: Path, bag_b: Path, topics: Sequence[str],
     Values are compared decoded, never as raw bytes (rclpy leaves CDR padding
     uninitialised). ``dedupe`` drops repeated stamps (the plant's re-sent t_0, if any).
     """
+    from crazyflie_sil.bag.reader import read_topic_arrays
 
     out = {}
     for topic in topics:
-        a, b = _arrays(bag_a, topic), _arrays(bag_b, topic)
+        a, b = read_topic_arrays(bag_a, topic), read_topic_arrays(bag_b, topic)
         if dedupe:
             a, b = _dedupe(a), _dedupe(b)
         for key in sorted(set(a) | set(b)):
@@ -212,24 +213,6 @@ def stream_differences(bag_a: Path, bag_b: Path, topics: Sequence[str],
                 out[topic] = f"field {key!r} differs"
                 break
     return out
-
-
-def _arrays(bag: Path, topic: str) -> dict[str, Any]:
-    """``read_topic_arrays``, with the graph's own vector-pair topics decoded fast too."""
-    import yaml
-
-    from crazyflie_sil.bag.reader import read_raw, read_topic_arrays
-    from crazyflie_sil.nodes import wire
-
-    info = yaml.safe_load((Path(bag) / "metadata.yaml").read_text())
-    types = {t["topic_metadata"]["name"]: t["topic_metadata"]["type"]
-             for t in info["rosbag2_bagfile_information"]["topics_with_message_count"]}
-    if types.get(topic) in ("geometry_msgs/msg/TwistStamped", "geometry_msgs/msg/AccelStamped"):
-        _, times, raws = read_raw(bag, topic)
-        decoded = [wire.decode_vector_pair(r) for r in raws]
-        return {"t": times, "stamp": np.array([d[0] for d in decoded], np.int64),
-                "values": np.array([d[1] for d in decoded]).reshape(-1, 6)}
-    return read_topic_arrays(bag, topic)
 
 
 def _plain(msg: Any) -> Any:

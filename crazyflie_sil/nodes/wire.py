@@ -30,15 +30,6 @@ from crazyflie_sil.topics import MOTOR_NAMES, WORLD_FRAME
 CLOCK = "/clock"
 GT_ODOM = "ground_truth/odom"
 GT_ROTORS = "ground_truth/rotors"
-GT_TWIST = "ground_truth/twist"
-"""geometry_msgs/TwistStamped in ``world``: the plant's world-frame velocity, exactly.
-
-Not in design.md §4's table: the sensors need the world velocity bit-exactly (the noise is
-added in the world frame), and rotating the body twist of ``ground_truth/odom`` back is off
-by an ulp most of the time, which would break tick-for-tick equality with the fast path."""
-GT_ACCEL = "ground_truth/accel"
-"""geometry_msgs/AccelStamped in ``world``: linear acceleration for the IMU (angular: 0, the
-plant does not expose angular acceleration). Not in §4's table: nothing else carries it."""
 ODOM = "odom"
 IMU = "imu"
 CMD_POSITION = "cmd_position"
@@ -129,12 +120,6 @@ def decode_odometry(data: bytes) -> tuple[int, tuple[float, ...], tuple[float, .
     return stamp_of(data), pose, twist
 
 
-def decode_vector_pair(data: bytes) -> tuple[int, tuple[float, ...]]:
-    """(stamp, 6 doubles) of a TwistStamped or AccelStamped (linear, angular)."""
-    off = _align8(_after_header(data))
-    return stamp_of(data), _D6.unpack_from(data, off)
-
-
 def decode_pose_stamped(data: bytes) -> tuple[int, tuple[float, ...]]:
     """(stamp, px py pz qx qy qz qw) of a PoseStamped."""
     off = _align8(_after_header(data))
@@ -190,14 +175,6 @@ class _Template:
         return buf
 
 
-def _pair_layout(frame_id: str) -> cdr.CdrLayout:
-    lay = cdr.CdrLayout()
-    lay.stamp(frame_id)
-    lay.field("linear", "<f8", 3)
-    lay.field("angular", "<f8", 3)
-    return lay.finish()
-
-
 class Encoders:
     """Raw-CDR encoders for one vehicle frame (``<ns>/base_link``); one instance per node."""
 
@@ -214,7 +191,6 @@ class Encoders:
         self._pose = _Template(L["geometry_msgs/msg/PoseStamped"](WORLD_FRAME))
         self._vec_world = _Template(L["geometry_msgs/msg/Vector3Stamped"](WORLD_FRAME))
         self._vec_body = _Template(L["geometry_msgs/msg/Vector3Stamped"](base_frame))
-        self._pair = _Template(_pair_layout(WORLD_FRAME))
         o = self._odom.off
         assert o["orientation"] == o["position"] + 24 and o["angular"] == o["linear"] + 24
 
@@ -278,15 +254,6 @@ class Encoders:
         tpl = self._vec_body
         buf = tpl.new(t_ns)
         _D3.pack_into(buf, tpl.off["vector"], *v)
-        return bytes(buf)
-
-    def vector_pair(self, t_ns: int, linear: Sequence[float],
-                    angular: Sequence[float]) -> bytes:
-        """TwistStamped / AccelStamped (same layout) in ``world``."""
-        tpl = self._pair
-        buf = tpl.new(t_ns)
-        _D6.pack_into(buf, tpl.off["linear"], linear[0], linear[1], linear[2],
-                      angular[0], angular[1], angular[2])
         return bytes(buf)
 
 

@@ -19,6 +19,7 @@ from crazyflie_sil.config import RunConfig
 from crazyflie_sil.flight.commander import COMPLETE, CRASHED, TIMEOUT, Commander
 from crazyflie_sil.flight.plan import FlightPlan
 from crazyflie_sil.model import Plant
+from crazyflie_sil.model.frames import rotate_inverse
 from crazyflie_sil.sensing.estimator import Sensors
 from crazyflie_sil.sim.onboard import OnboardController
 from crazyflie_sil.sim.recording import TickLog
@@ -74,8 +75,9 @@ def run_fast(cfg: RunConfig, plan: FlightPlan, out: Path | str | None = None,
     measure, control, integrate = sensors.measure, onboard.step, plant.step  # hot loop
     try:
         while True:
-            pos, vel, quat, omega = plant.position, plant.velocity, plant.quaternion, plant.omega
-            est = measure(pos, vel, quat, omega)
+            pos, quat, omega = plant.position, plant.quaternion, plant.omega
+            linear = rotate_inverse(quat, plant.velocity)  # ground_truth/odom's body twist
+            est = measure(pos, quat, linear, omega)
             position_tick = is_position_tick(k)
             status_changed = False
             if position_tick:
@@ -83,7 +85,7 @@ def run_fast(cfg: RunConfig, plan: FlightPlan, out: Path | str | None = None,
                 setpoint = commander.setpoint()
             pwm = control(k, est, setpoint)
             if log is not None:
-                log.tick(k, pos, vel, quat, omega, plant.acceleration, plant.rotor_speed,
+                log.tick(k, pos, linear, quat, omega, sensors.velocity_world, plant.rotor_speed,
                          plant.rotor_thrust, est, pwm,
                          setpoint if position_tick else None,
                          fc.velocity_setpoint if position_tick else None,

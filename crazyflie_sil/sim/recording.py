@@ -22,11 +22,7 @@ from crazyflie_sil.bag.writer import BagWriter
 from crazyflie_sil.config import RunConfig
 from crazyflie_sil.flight.plan import FlightPlan
 from crazyflie_sil.model.frames import Quat, Vec3, euler_to_quat
-from crazyflie_sil.sensing.estimator import (
-    OdomFields,
-    imu_specific_force_many,
-    truth_linear_many,
-)
+from crazyflie_sil.sensing.estimator import OdomFields, imu_specific_force_many
 from crazyflie_sil.sim.timing import stamp_ns
 from crazyflie_sil.topics import MOTOR_NAMES, WORLD_FRAME, Topics
 
@@ -76,6 +72,7 @@ class TickLog:
         self.ids = {name: self.writer.add_topic(name, msgtype)
                     for name, msgtype in self.topics.all().items()}
         self._buf = bytearray(FLUSH_TICKS * _ROW_BYTES)
+        self._vw_prev: np.ndarray | None = None  # world velocity of the tick before the block
         self._clear()
         self._closed = False
         self.writer.write(self.ids[self.topics.run_record], 0,
@@ -87,20 +84,22 @@ class TickLog:
         self.kp: list[int] = []
         self.pos_rows: list[float] = []  # setpoint (4) + velocity setpoint (3) per position tick
 
-    def tick(self, k: int, position: Vec3, velocity: Vec3, quaternion: Quat, omega: Vec3,
-             acceleration: Vec3, rotor_speed: Any, rotor_thrust: Any, est: OdomFields,
+    def tick(self, k: int, position: Vec3, linear: Vec3, quaternion: Quat, omega: Vec3,
+             velocity_world: Vec3, rotor_speed: Any, rotor_thrust: Any, est: OdomFields,
              pwm: tuple[int, int, int, int], setpoint: tuple[float, float, float, float] | None,
              velocity_sp: Any, attitude_sp: Any, rate_sp: Any) -> None:
         """Append one tick's values (``setpoint``/``velocity_sp`` on position ticks only).
 
-        Only what the loop already holds is stored; what can be derived from it (body-frame
-        velocity, IMU specific force, unit conversions) is computed vectorised at flush with
-        the same operations a node uses per message, so the values are bit-identical.
+        ``linear`` is ground_truth/odom's body twist, ``velocity_world`` the world velocity
+        the sensors recovered from it (``Sensors.velocity_world``). Only what the loop already
+        holds is stored; what can be derived from it (IMU specific force, unit conversions) is
+        computed vectorised at flush with the same operations a node uses per message, so the
+        values are bit-identical.
         """
         self.k.append(k)
         # packed straight into a preallocated buffer: the cheapest way measured (≈1.6 µs for
         # the 47 floats, vs ≈2.7 µs for lists flattened at flush)
-        _PACK(self._buf, self._off, *position, *velocity, *quaternion, *omega, *acceleration,
+        _PACK(self._buf, self._off, *position, *linear, *quaternion, *omega, *velocity_world,
               *rotor_speed, *rotor_thrust, *est.position, *est.orientation, *est.linear,
               *est.angular, *pwm, *attitude_sp, *rate_sp)
         self._off += _ROW_BYTES
@@ -123,7 +122,7 @@ class TickLog:
         frame = T.base_frame
         t = np.asarray(self.k, dtype=np.int64) * self.dt_ns
         r = np.frombuffer(self._buf, np.float64, count=len(self.k) * _ROW).reshape(-1, _ROW)
-        pos, vel, quat, omega, acc = r[:, 0:3], r[:, 3:6], r[:, 6:10], r[:, 10:13], r[:, 13:16]
+        pos, lin, quat, omega, vw = r[:, 0:3], r[:, 3:6], r[:, 6:10], r[:, 10:13], r[:, 13:16]
         rotors = r[:, 16:24]
         est = r[:, 24:37]
         mot = r[:, 37:41]
@@ -135,7 +134,7 @@ class TickLog:
         w.write_many(self.ids[T.clock], t, cdr.encode_clock(t))
         w.write_many(self.ids[T.ground_truth_odom], t, cdr.encode_odometry(
             t, WORLD_FRAME, frame, position=pos, orientation=_xyzw(quat),
-            linear=truth_linear_many(quat, vel), angular=omega))
+            linear=lin, angular=omega))
         w.write_many(self.ids[T.ground_truth_rotors], t, cdr.encode_joint_state(
             t, frame, MOTOR_NAMES, velocity=rotors[:, :4], effort=rotors[:, 4:]))
         w.write_many(self.ids[T.odom], t, cdr.encode_odometry(
@@ -143,7 +142,10 @@ class TickLog:
             linear=est[:, 7:10], angular=est[:, 10:13]))
         w.write_many(self.ids[T.imu], t, cdr.encode_imu(
             t, frame, orientation=_xyzw(est[:, 3:7]), angular_velocity=est[:, 10:13],
-            linear_acceleration=imu_specific_force_many(quat, acc, self.cfg.vehicle.gravity)))
+            linear_acceleration=imu_specific_force_many(quat, vw, self._vw_prev,
+                                                        self.cfg.vehicle.dt,
+                                                        self.cfg.vehicle.gravity)))
+        self._vw_prev = vw[-1].copy()  # Δv of the next block's first tick
         if self.kp:
             tp = np.asarray(self.kp, dtype=np.int64) * self.dt_ns
             sp = np.asarray(self.pos_rows).reshape(-1, 7)
