@@ -188,6 +188,10 @@ def _run_inprocess(cfg: RunConfig, out: Path | None, params_file: Path, ns: str,
     try:
         for cls, more in classes:
             nodes.append(cls(cli_args=args + more, **common))
+        plant = nodes[-1]
+        assert isinstance(plant, PlantNode)
+        for n in nodes[:-1]:
+            plant.sim_clock.drive(n)  # one process: the plant sets every clock, no /clock
         ex = make_executor(executor, context)
         for n in nodes:
             ex.add_node(n)

@@ -217,12 +217,7 @@ def test_plan_a_children_bind_loopback_only(plan_a_runs):
     assert sockets["bad"] == []
 
 
-@pytest.mark.parametrize("with_second_plant", [
-    False,
-    pytest.param(True, marks=pytest.mark.xfail(
-        strict=False, reason="refusal depends on the second plant discovering the first "
-        "within settle_s; under load it can miss it and join the run (issue 3, open)")),
-])
+@pytest.mark.parametrize("with_second_plant", [False, True])
 def test_plan_b_multiprocess_and_a_second_plant_is_refused(fast, tmp_path, with_second_plant):
     """Plan B as five processes; meanwhile a sixth process, a second plant in /cf1, is
     started and must refuse to run (exit 3) without disturbing the flight."""
@@ -251,16 +246,15 @@ def test_plan_b_multiprocess_and_a_second_plant_is_refused(fast, tmp_path, with_
 
     with private_domain() as domain:
         result = run_graph(config(plan), plan, tmp_path / "bag", domain_id=domain,
-                           log_dir=logs, on_started=start_second)
-        second["thread"].join(60)
+                           log_dir=logs, on_started=start_second if with_second_plant else None)
+        if with_second_plant:
+            second["thread"].join(60)
     ref = fast(plan)[1]
     assert result.status == "complete", result.reason
     assert (result.flight_time, result.ticks) == (ref.flight_time, ref.ticks)
-    if not with_second_plant:
-        # bag counts are checked by the plan A multi-process test; here they once showed 6
-        # extra t_0 messages from an unknown publisher (issue 3, under investigation)
-        return
     check_bag(tmp_path / "bag", result)
+    if not with_second_plant:
+        return
     assert second["code"] == 3, (second.get("err"), {
         n: _read(logs / f"{n}.log")[-2000:] for n in ("plant", "recorder", "sensors")})
     assert "another plant" in second["err"]

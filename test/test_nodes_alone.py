@@ -84,10 +84,14 @@ class Peer(Node):
                                              else wire.STREAM_QOS) for t, cls in pubs.items()}
         self._ready = self.create_publisher(String, wire.READY, wire.LATCHED_QOS)
 
-    def announce(self, *roles: str) -> None:
-        """Stand in for those nodes in the plant's start handshake."""
+    def announce(self, *roles: str, running: bool = False) -> None:
+        """Stand in for those nodes in the plant's start handshake (``running``: as nodes
+        that are in a run already)."""
         for role in roles:
             self._ready.publish(String(data=json.dumps({"role": role})))
+            if running:
+                self._ready.publish(String(data=json.dumps(
+                    {"role": role, "node": f"/cf1/{role}", "state": "running"})))
 
 
 def _ended(peer: Peer) -> dict | None:
@@ -217,6 +221,43 @@ def test_a_second_plant_in_the_namespace_is_refused(ros, tmp_path):
     spin_until(ex, lambda: first.k > k + 10, what="the first plant to go on")
     first.request_stop("test")
     assert _ended(peer) is None or _ended(peer)["cause"] == "interrupted"
+
+
+def test_a_plant_refuses_peers_that_are_in_a_run_already(ros, tmp_path):
+    """No other plant is visible (it may not be discovered yet): the peers' latched
+    graph/ready says they are running, and that alone makes the plant refuse."""
+    ctx, ex = ros
+    peer = _plant_peer(ctx)
+    peer.announce("controller")
+    peer.announce("sensors", running=True)
+    MotorScript(peer, 0.0)
+    plant = PlantNode(context=ctx, **_args("-p", "with_commander:=false",
+                                           "-p", f"plan:={_plan_file(tmp_path)}"))
+    for n in (peer, plant):
+        ex.add_node(n)
+    spin_until(ex, lambda: plant.finished, what="the plant to refuse")
+    assert plant.exit_code == EXIT_REFUSED and "another plant" in plant.error
+    assert "/cf1/sensors is running" in plant.error
+    assert plant.published["/cf1/ground_truth/odom"] == 0 and _ended(peer) is None
+
+
+def test_every_node_runs_on_sim_time_set_by_the_plant(ros, tmp_path):
+    """use_sim_time is on by default; the plant sets its clock to each tick's t."""
+    ctx, ex = ros
+    peer = _plant_peer(ctx)
+    MotorScript(peer, 0.0, stop_after=7)
+    plant = PlantNode(context=ctx, **_args("-p", "with_commander:=false", "-p", "timeout_s:=0.3",
+                                           "-p", f"plan:={_plan_file(tmp_path)}",
+                                           "-p", "settle_s:=0.0"))
+    sensors = SensorsNode(context=ctx, **_args("-p", "use_sim_time:=false"))
+    assert plant.get_parameter("use_sim_time").value is True
+    assert sensors.get_parameter("use_sim_time").value is False  # the user's word stands
+    assert "/clock" not in [s.topic_name for s in plant.subscriptions]  # no self-echo
+    for n in (peer, plant):
+        ex.add_node(n)
+    spin_until(ex, lambda: _ended(peer) is not None, what="the plant's end")
+    assert plant.get_clock().now().nanoseconds == 7 * DT_NS  # the last tick published
+    sensors.destroy_node()
 
 
 def test_plant_does_not_start_without_its_recorder(ros, tmp_path):

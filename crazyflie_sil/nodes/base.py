@@ -15,6 +15,13 @@ the start nothing is checked per message.
 Why wall-clock timers only: the loops are driven by stamped messages (§5.7); timers run on
 the steady clock for house-keeping (re-sending t_0, the input timeout, flushing the bag) and
 take no ``TimerInfo`` argument (design.md §8 pitfall).
+
+Simulated time: every node runs with ``use_sim_time`` true (a user can still pass
+``-p use_sim_time:=false``), so ``get_clock().now()`` — and any timer a user adds on the
+node clock — follows ``/clock``. In its own process a node's clock follows ``/clock`` through
+rclpy's ``TimeSource`` as usual. The plant owns time: it sets its own clock, and that of every
+node sharing its process (:class:`SimClock`), directly with each tick instead of subscribing
+to its own ``/clock`` — in one process that saves five deliveries per tick.
 """
 
 import argparse
@@ -32,9 +39,11 @@ from rclpy.context import Context
 from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
+from rclpy.time import Time
 from rclpy.utilities import remove_ros_args
 from std_msgs.msg import String
 
@@ -42,6 +51,7 @@ from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.nodes import wire
 
 DEFAULT_NAMESPACE = "cf1"
+USE_SIM_TIME = "use_sim_time"
 HOUSEKEEPING_PERIOD_S = 0.02
 RESULT_PREFIX = "CRAZYFLIE_SIL_NODE "
 """Prefix of the one JSON line a node process prints on stdout when it exits (the launcher
@@ -96,6 +106,36 @@ class RawPublisher:
         self.count += 1
 
 
+class SimClock:
+    """The simulated time of the nodes in the plant's process, set by the plant each tick.
+
+    A node handed to :meth:`drive` stops listening to ``/clock`` (its ``TimeSource`` is
+    detached from it, which removes the subscription) and gets its ROS time from
+    :meth:`set` instead — the same value ``/clock`` carries, without a message. A node whose
+    ``use_sim_time`` is false is left alone.
+    """
+
+    def __init__(self) -> None:
+        self._clocks: list[Any] = []
+
+    def drive(self, node: Node) -> bool:
+        if not node.get_parameter(USE_SIM_TIME).value:
+            return False
+        source = getattr(node, "_time_source", None)  # rclpy has no public accessor
+        if source is None:
+            return False
+        source.detach_node()
+        clock = node.get_clock()
+        if clock not in self._clocks:
+            self._clocks.append(clock)
+        return True
+
+    def set(self, t_ns: int) -> None:
+        now = Time(nanoseconds=t_ns, clock_type=ClockType.ROS_TIME)
+        for clock in self._clocks:
+            clock.set_ros_time_override(now)
+
+
 class SimNode(Node):
     """Base of the five nodes: a thin adapter around one core object."""
 
@@ -104,6 +144,9 @@ class SimNode(Node):
     def __init__(self, node_name: str | None = None, **node_kwargs: Any) -> None:
         node_kwargs.setdefault("namespace", DEFAULT_NAMESPACE)
         super().__init__(node_name or self.NODE_NAME, **node_kwargs)
+        overrides = getattr(self, "_parameter_overrides", {})  # what params file and -p gave
+        if USE_SIM_TIME not in overrides:
+            self.set_parameters([Parameter(USE_SIM_TIME, Parameter.Type.BOOL, True)])
         self._finished = False
         self.on_finished: Callable[[], None] | None = None
         self.exit_code = 0
@@ -182,6 +225,19 @@ class SimNode(Node):
                 if self._ready_timer is not None:
                     self._ready_timer.cancel()
         return self._gate_open
+
+    def announce_running(self) -> None:
+        """Say on ``graph/ready`` that this node is in a run (call on its first tick).
+
+        The topic is latched with a deep history, so a plant started later in this namespace
+        receives this with the node's ready message — it cannot start without those — and
+        refuses to run: a second simulation is detected by what the peers say, not by the
+        race of discovering the first plant's writers.
+        """
+        if self._ready_pub is not None:
+            self._ready_pub.publish(String(data=wire.dumps(
+                {"role": self.NODE_NAME, "node": self.get_fully_qualified_name(),
+                 "state": "running"})))
 
     def announce_ready(self) -> None:
         """Publish on ``graph/ready`` (latched) when the gate opens; check it until then."""

@@ -10,7 +10,9 @@ path's (``sim/fast.py``): complete → stop; plan timeout → stop; step; crashe
 Start: it publishes t_0 only when both ends of its own topics are matched and every node
 of the run (sensors, controller, commander unless ``with_commander`` is false, recorder
 unless ``record`` is false — the recorder-ready handshake) has announced itself on
-``graph/ready``; before that, after a short settle time, it refuses to run if another plant
+``graph/ready``. It refuses to run (exit 3) if a peer's ``graph/ready`` says it is already in
+a run (sensors and controller say so on their first tick, and the latched history hands that
+to every later plant together with the ready messages it must wait for), or if another plant
 already publishes ``ground_truth/odom`` in this namespace. t_0 is re-sent every
 ``resend_period_s`` until the first command arrives (discovery race); duplicates are ignored
 downstream by stamp. A plant that never started publishes no ``ended`` status (it would end
@@ -33,7 +35,7 @@ from std_msgs.msg import String
 
 from crazyflie_sil.model import Plant
 from crazyflie_sil.nodes import wire
-from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimNode, main_for
+from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimClock, SimNode, main_for
 from crazyflie_sil.nodes.params import declare, declare_common, declare_plan, declare_vehicle
 from crazyflie_sil.sensing.estimator import truth_fields
 from crazyflie_sil.sim.timing import is_position_tick, stamp_ns
@@ -65,6 +67,9 @@ class PlantNode(SimNode):
         self.startup_timeout_s = declare(self, "startup_timeout_s", 60.0,
                                          "wall s to wait for the other nodes to be ready",
                                          lo=0.01, hi=1e5)
+        self.sim_clock = SimClock()
+        """Sets this node's clock, and those of the nodes in its process, to each tick's t."""
+        self.sim_clock.drive(self)
         self.plant = Plant(vehicle)
         self.plant.reset()
         self.dt = vehicle.dt
@@ -86,6 +91,7 @@ class PlantNode(SimNode):
             {"commander"} if self.with_commander else set()) | (
             {"recorder"} if self.record else set())
         self.ready_roles: set[str] = set()
+        self.busy: dict[str, str] = {}  # role → node of peers already in another run
         self.create_subscription(String, wire.READY, self._on_ready, wire.LATCHED_QOS)
         self.motors_topic = self.resolve_topic_name(wire.MOTORS)
         self.cmd_topic = self.resolve_topic_name(wire.CMD_POSITION)
@@ -134,9 +140,14 @@ class PlantNode(SimNode):
                 self._advance()
 
     def _on_ready(self, msg: String) -> None:
-        role = _parse(msg.data).get("role")
-        if isinstance(role, str):
-            self.ready_roles.add(role)
+        data = _parse(msg.data)
+        role = data.get("role")
+        if not isinstance(role, str):
+            return
+        self.ready_roles.add(role)
+        if data.get("state") == "running" and self.state == WAITING:
+            self.busy[role] = str(data.get("node", role))
+            self._try_start(time.monotonic())
 
     def _on_flight_status(self, msg: String) -> None:
         status = _parse(msg.data)
@@ -190,6 +201,7 @@ class PlantNode(SimNode):
                                               truth.linear, truth.angular))
         self.pub_rotors.send(enc.rotors(t, p.rotor_speed, p.rotor_thrust))
         self.pub_clock.send(enc.clock(t))
+        self.sim_clock.set(t)
         now = time.monotonic()
         self._last_send = now
         self._last_progress = now
@@ -208,11 +220,19 @@ class PlantNode(SimNode):
                 self._end("stalled", self._missing())
 
     def _try_start(self, now: float) -> None:
-        if self.count_publishers(wire.GT_ODOM) > 1:
+        if self.state != WAITING:
+            return
+        why = ""
+        if self.busy:
+            why = "the nodes here are in its run already (" + ", ".join(
+                f"{node} is running" for node in sorted(self.busy.values())) + ")"
+        elif self.count_publishers(wire.GT_ODOM) > 1:
+            why = f"it publishes {self.odom_topic}"
+        if why:
             self.state = REFUSED
-            self.fail(f"another plant already publishes {self.odom_topic}: refusing to start "
-                      f"a second simulation in namespace {self.get_namespace()} (use "
-                      f"-r __ns:=/cf2 for a second vehicle)", EXIT_REFUSED)
+            self.fail(f"another plant flies in namespace {self.get_namespace()}: {why}; "
+                      f"refusing to start a second simulation (use -r __ns:=/cf2 for a "
+                      f"second vehicle)", EXIT_REFUSED)
             return
         if now - self._created < self.settle_s:
             return

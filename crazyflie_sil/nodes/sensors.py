@@ -74,7 +74,9 @@ class SensorsNode(SimNode):
         self.last = k
         self._held = None
         self._last_input = time.monotonic()
-        self._started = True
+        if not self._started:
+            self._started = True
+            self.announce_running()  # a plant started after this one refuses to run
 
     def _housekeeping(self) -> None:
         if not self._started and self._held is not None:
