@@ -40,9 +40,11 @@ def _components(cfg, n: int = 20000) -> dict[str, float]:
         plant.step(pwm)
     out["plant.step"] = (time.perf_counter() - t0) / n * 1e6
     args = (plant.position, plant.velocity, plant.quaternion, plant.omega)
+    truth = truth_fields(*args)
+    odom = (truth.position, truth.orientation, truth.linear, truth.angular)
     t0 = time.perf_counter()
     for _ in range(n):
-        est = sensors.measure(*args)
+        est = sensors.measure(*odom)
     out["sensors.measure"] = (time.perf_counter() - t0) / n * 1e6
     sp = (0.0, 0.0, 0.5, 0.0)
     t0 = time.perf_counter()
