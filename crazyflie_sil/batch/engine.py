@@ -626,11 +626,21 @@ class BatchEngine:
         out += r1
 
     def _velocity(self, qe: np.ndarray, noise: np.ndarray) -> np.ndarray:
-        """The controller's world velocity: ``rotate(q, rotate_inverse(q, v + noise))`` —
-        the estimate's twist is in its body frame, and the onboard code rotates it back."""
+        """The controller's world velocity: ``rotate(qe, rotate_inverse(qe, v' + noise))``
+        — the estimate's twist is in its body frame, and the onboard code rotates it back;
+        v' is the true velocity as ``Sensors.measure`` gets it: ground_truth/odom's body
+        twist rotated back with the true attitude."""
         X = self.X
+        q = X[11:17]                              # true attitude, rows w, x, y, z, x, y
         v5 = self.b_v5
-        np.add(X[3:6], noise[3:6], out=v5[0:3])
+        v5[0:3] = X[3:6]
+        v5[3:5] = v5[0:2]
+        nq = np.negative(q[1:6], out=self.b_nq)
+        l5 = self.b_l5
+        self._rot(q[0], nq, v5, l5[0:3])          # truth_fields: the body twist
+        l5[3:5] = l5[0:2]
+        self._rot(q[0], q[1:6], l5, v5[0:3])      # Sensors.measure: back to world
+        v5[0:3] += noise[3:6]
         v5[3:5] = v5[0:2]
         nq = np.negative(qe[1:6], out=self.b_nq)  # rotate_inverse: the conjugate
         l5 = self.b_l5

@@ -979,9 +979,26 @@ def _fly_lanes(
             ex = sr * cp * cy - cr * sp * sy
             ey = cr * sp * cy + sr * cp * sy
             ez = cr * cp * sy - sr * sp * cy
-            vxn = S[j, VX] + n3
-            vyn = S[j, VY] + n4
-            vzn = S[j, VZ] + n5
+            # Sensors.measure gets ground_truth/odom's body twist and rotates it back with
+            # the true attitude (rotate_inverse, then rotate), then adds the noise
+            vx = S[j, VX]
+            vy = S[j, VY]
+            vz = S[j, VZ]
+            mx = -qx
+            my = -qy
+            mz = -qz
+            tx = 2.0 * (my * vz - mz * vy)
+            ty = 2.0 * (mz * vx - mx * vz)
+            tz = 2.0 * (mx * vy - my * vx)
+            bx = vx + qw * tx + (my * tz - mz * ty)
+            by = vy + qw * ty + (mz * tx - mx * tz)
+            bz = vz + qw * tz + (mx * ty - my * tx)
+            tx = 2.0 * (qy * bz - qz * by)
+            ty = 2.0 * (qz * bx - qx * bz)
+            tz = 2.0 * (qx * by - qy * bx)
+            vxn = bx + qw * tx + (qy * tz - qz * ty) + n3
+            vyn = by + qw * ty + (qz * tx - qx * tz) + n4
+            vzn = bz + qw * tz + (qx * ty - qy * tx) + n5
             mx = -ex  # rotate_inverse = rotate with the conjugate
             my = -ey
             mz = -ez

@@ -20,6 +20,7 @@ from crazyflie_sil.config import RunConfig
 from crazyflie_sil.flight.commander import COMPLETE, CRASHED, FLYING, TIMEOUT, Commander
 from crazyflie_sil.flight.plan import FlightPlan
 from crazyflie_sil.model import Plant
+from crazyflie_sil.model.frames import rotate_inverse
 from crazyflie_sil.sensing.estimator import Sensors
 from crazyflie_sil.sim.onboard import OnboardController
 from crazyflie_sil.sim.timing import is_position_tick
@@ -58,7 +59,7 @@ def _fly(cfg: RunConfig, plan: FlightPlan, overrides: dict[str, float], seed: in
         xy2 = quat[1] * quat[1] + quat[2] * quat[2]
         if xy2 > xy2max:
             xy2max = xy2
-        est = sensors.measure(pos, vel, quat, omega)
+        est = sensors.measure(pos, quat, rotate_inverse(quat, vel), omega)
         if is_position_tick(k):
             if k > k_first and commander.status == FLYING:
                 i = commander.index
