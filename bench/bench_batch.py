@@ -116,11 +116,20 @@ def main() -> None:
 
         warm_up()  # this process: loaded before anything is measured
         print(f"  compiled engine noise source here: {default_noise()!r}")
-    t0 = time.perf_counter()
-    r = run_fast(load_config(args.profile, args.firmware, 0, None, plan.gains), plan, None,
-                 record=False)
-    print(f"  run_fast (1 drone, scalar core):   {r.sim_time / (time.perf_counter() - t0):8.0f}"
-          f" drone-s/s  ({r.status}, {r.sim_time:.2f} s simulated)")
+    one = load_config(args.profile, args.firmware, 0, None, plan.gains)
+
+    def fast_rate() -> float:
+        """run_fast's drone-s/s, median of --runs: the machine's speed of the moment."""
+        rs = []
+        for _ in range(args.runs):
+            t0 = time.perf_counter()
+            r = run_fast(one, plan, None, record=False)
+            rs.append(r.sim_time / (time.perf_counter() - t0))
+        return statistics.median(rs)
+
+    single = fast_rate()
+    print(f"  run_fast (1 drone, scalar core):   {single:8.0f} drone-s/s  (median of "
+          f"{args.runs}; a quiet moment of this machine gives ~115)")
     rates: dict[tuple[str, int], float] = {}
     for n in args.n:
         params, seeds = _flights(plan, n)
@@ -156,8 +165,10 @@ def main() -> None:
         if base:
             ratios = [f"{base / rates[(e, n)]:.1f}x {e}" for e in ("vector", "scalar")
                       if (e, n) in rates]
-            if ratios:
-                print(f"  N = {n:5d}  compiled = {', '.join(ratios)}")
+            # the machine's speed drifts; the ratio to run_fast (measured again now) does not
+            single = 0.5 * (single + fast_rate())
+            ratios.append(f"{base / single:.0f}x run_fast")
+            print(f"  N = {n:5d}  compiled = {', '.join(ratios)}")
     if args.variants and "compiled" in args.engines:
         from crazyflie_sil.batch.compiled import CompiledEngine
 
