@@ -616,6 +616,19 @@ def _step_euler(px: float, py: float, pz: float, vx: float, vy: float, vz: float
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _rk4_slope(w: float, x: float, y: float, z: float, p: float, q: float, r: float,
+               f: float, ax_: float, ay_: float, az_: float, jx: float, jy: float,
+               jz: float) -> tuple[float, ...]:
+    """One RK4 stage of ``RigidBody.step_rk4``: the thrust acceleration (gravity apart), the
+    quaternion rate (halved, as there) and Euler's equations, at (q, ω); inlined, so the
+    four stages are the core's operations exactly."""
+    return (f * (x * z + w * y), f * (y * z - w * x), f * (0.5 - x * x - y * y),
+            -x * p - y * q - z * r, w * p + y * r - z * q, w * q + z * p - x * r,
+            w * r + x * q - y * p,
+            ax_ + jx * q * r, ay_ + jy * r * p, az_ + jz * p * q)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _step_rk4(px: float, py: float, pz: float, vx: float, vy: float, vz: float, w0: float,
               x0: float, y0: float, z0: float, p0: float, q0: float, r0: float, thrust: float,
               tx: float, ty: float, tz: float, h: float, c: Constants) -> tuple[float, ...]:
@@ -629,68 +642,18 @@ def _step_rk4(px: float, py: float, pz: float, vx: float, vy: float, vz: float, 
     jy = c.jy
     jz = c.jz
     hh = 0.5 * h
-    a1x = f * (x0 * z0 + w0 * y0)
-    a1y = f * (y0 * z0 - w0 * x0)
-    a1z = f * (0.5 - x0 * x0 - y0 * y0)
-    kw1 = -x0 * p0 - y0 * q0 - z0 * r0
-    kx1 = w0 * p0 + y0 * r0 - z0 * q0
-    ky1 = w0 * q0 + z0 * p0 - x0 * r0
-    kz1 = w0 * r0 + x0 * q0 - y0 * p0
-    kp1 = ax_ + jx * q0 * r0
-    kq1 = ay_ + jy * r0 * p0
-    kr1 = az_ + jz * p0 * q0
     cc = 0.5 * hh
-    w = w0 + cc * kw1
-    x = x0 + cc * kx1
-    y = y0 + cc * ky1
-    z = z0 + cc * kz1
-    p = p0 + hh * kp1
-    q = q0 + hh * kq1
-    r = r0 + hh * kr1
-    a2x = f * (x * z + w * y)
-    a2y = f * (y * z - w * x)
-    a2z = f * (0.5 - x * x - y * y)
-    kw2 = -x * p - y * q - z * r
-    kx2 = w * p + y * r - z * q
-    ky2 = w * q + z * p - x * r
-    kz2 = w * r + x * q - y * p
-    kp2 = ax_ + jx * q * r
-    kq2 = ay_ + jy * r * p
-    kr2 = az_ + jz * p * q
-    w = w0 + cc * kw2
-    x = x0 + cc * kx2
-    y = y0 + cc * ky2
-    z = z0 + cc * kz2
-    p = p0 + hh * kp2
-    q = q0 + hh * kq2
-    r = r0 + hh * kr2
-    a3x = f * (x * z + w * y)
-    a3y = f * (y * z - w * x)
-    a3z = f * (0.5 - x * x - y * y)
-    kw3 = -x * p - y * q - z * r
-    kx3 = w * p + y * r - z * q
-    ky3 = w * q + z * p - x * r
-    kz3 = w * r + x * q - y * p
-    kp3 = ax_ + jx * q * r
-    kq3 = ay_ + jy * r * p
-    kr3 = az_ + jz * p * q
-    w = w0 + hh * kw3
-    x = x0 + hh * kx3
-    y = y0 + hh * ky3
-    z = z0 + hh * kz3
-    p = p0 + h * kp3
-    q = q0 + h * kq3
-    r = r0 + h * kr3
-    a4x = f * (x * z + w * y)
-    a4y = f * (y * z - w * x)
-    a4z = f * (0.5 - x * x - y * y)
-    kw4 = -x * p - y * q - z * r
-    kx4 = w * p + y * r - z * q
-    ky4 = w * q + z * p - x * r
-    kz4 = w * r + x * q - y * p
-    kp4 = ax_ + jx * q * r
-    kq4 = ay_ + jy * r * p
-    kr4 = az_ + jz * p * q
+    a1x, a1y, a1z, kw1, kx1, ky1, kz1, kp1, kq1, kr1 = _rk4_slope(
+        w0, x0, y0, z0, p0, q0, r0, f, ax_, ay_, az_, jx, jy, jz)
+    a2x, a2y, a2z, kw2, kx2, ky2, kz2, kp2, kq2, kr2 = _rk4_slope(
+        w0 + cc * kw1, x0 + cc * kx1, y0 + cc * ky1, z0 + cc * kz1,
+        p0 + hh * kp1, q0 + hh * kq1, r0 + hh * kr1, f, ax_, ay_, az_, jx, jy, jz)
+    a3x, a3y, a3z, kw3, kx3, ky3, kz3, kp3, kq3, kr3 = _rk4_slope(
+        w0 + cc * kw2, x0 + cc * kx2, y0 + cc * ky2, z0 + cc * kz2,
+        p0 + hh * kp2, q0 + hh * kq2, r0 + hh * kr2, f, ax_, ay_, az_, jx, jy, jz)
+    a4x, a4y, a4z, kw4, kx4, ky4, kz4, kp4, kq4, kr4 = _rk4_slope(
+        w0 + hh * kw3, x0 + hh * kx3, y0 + hh * ky3, z0 + hh * kz3,
+        p0 + h * kp3, q0 + h * kq3, r0 + h * kr3, f, ax_, ay_, az_, jx, jy, jz)
     h6 = h / 6.0
     hh6 = h * h6
     npx = px + (h * vx + hh6 * (a1x + a2x + a3x))
