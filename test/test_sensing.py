@@ -16,7 +16,7 @@ from crazyflie_sil.model.frames import (
     rotate_many,
 )
 from crazyflie_sil.sensing import NoiseParams, SensorNoise, Sensors, truth_fields
-from crazyflie_sil.sensing.estimator import imu_specific_force_many, truth_linear_many
+from crazyflie_sil.sensing.estimator import imu_specific_force_many
 
 
 def _draw(seed, n=5000, **kw):
@@ -80,14 +80,12 @@ def test_vectorised_conversions_equal_the_scalar_ones_bit_for_bit():
     quats /= np.linalg.norm(quats, axis=1, keepdims=True)
     vecs = rng.normal(size=(500, 3)) * 3.0
     s = Sensors(NoiseParams(), 0, 0.002)
-    many_v = truth_linear_many(quats, vecs)
     many_r = rotate_many(quats, vecs)
     world = []
     imu = []
     for i in range(500):
         q, v = tuple(quats[i]), tuple(vecs[i])
         truth = truth_fields((0, 0, 0), v, q, (0, 0, 0))
-        assert truth.linear == tuple(many_v[i])
         assert rotate(q, v) == tuple(many_r[i])
         est = s.measure(truth.position, q, truth.linear, truth.angular)
         world.append(s.velocity_world)

@@ -132,7 +132,3 @@ def imu_specific_force_many(quaternion: np.ndarray, velocity_world: np.ndarray,
     acc[:, 2] = acc[:, 2] + gravity
     return rotate_inverse_many(quaternion, acc)
 
-
-def truth_linear_many(quaternion: np.ndarray, velocity_world: np.ndarray) -> np.ndarray:
-    """Vectorised body-frame velocity of :func:`truth_fields` (bit-identical)."""
-    return rotate_inverse_many(quaternion, velocity_world)
