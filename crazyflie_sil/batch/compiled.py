@@ -63,7 +63,7 @@ from .engine import (
 __all__ = ["BLOCK", "CHUNK", "NOISE_SOURCES", "CompiledEngine", "default_noise",
            "default_threads", "kernel_normals_are_numpys", "kernel_trig_is_exact", "warm_up"]
 
-BLOCK = 16
+BLOCK = K.LANES
 """Flights a thread flies together (the kernel's lanes): enough independent work for the
 CPU to overlap one flight's latency-bound chains with another's, few enough to balance 2-8
 threads over a few hundred flights."""

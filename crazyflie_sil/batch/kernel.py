@@ -295,107 +295,230 @@ def pcg_rows(seeds: list[int]) -> np.ndarray:
     return P
 
 
-# ================================================================ firmware pieces
+# ================================================================ the block: lanes in columns
+# A call flies up to LANES flights in lockstep. It copies their state into one float64
+# array ``B`` and one int64 array ``BI``, field-major: field f of lane ln at
+# ``f * LANES + ln``. Every stage of a tick is then a loop over the lanes of one field
+# after another — the same scalar operations as the core, lane by lane, with the offsets
+# known at compile time, which LLVM turns into SIMD instructions (AVX: 4 or 8 lanes per
+# instruction). IEEE 754 vector +, −, ×, ÷ and sqrt round as the scalar ones, and without
+# fastmath LLVM neither reassociates nor fuses, so a lane's bits are those of the scalar
+# code. C-library calls, the commander and the rare branches (thrust-zero resets, ground
+# contact, the mixer's float path) stay in scalar loops over the live lanes. ``B`` holds the
+# mirror of ``S`` (fields 0 … N_FLOAT−1), then the lane's gains and limits, this tick's
+# estimate in firmware units, its normals and temporaries; ``BI`` the mirror of ``IS``, then
+# the idle thrust, the motor commands and temporaries.
+LANES = 16
+LN = LANES
+
+_G0 = N_FLOAT                                   # gains: _G0 + pid·N_FIELDS + field
+_L0 = _G0 + N_PIDS * N_FIELDS                   # limits: _L0 + L_*
+_E0 = _L0 + N_LIMITS                            # the estimate in firmware units
+_EPX, _EPY, _EPZ = _E0, _E0 + 1, _E0 + 2        # position estimate
+_ATT_R, _ATT_P, _ATT_Y = _E0 + 3, _E0 + 4, _E0 + 5      # attitude, deg (legacy pitch)
+_VELX, _VELY, _VELZ = _E0 + 6, _E0 + 7, _E0 + 8         # world velocity of the estimate
+_GYX, _GYY, _GYZ = _E0 + 9, _E0 + 10, _E0 + 11          # gyro, deg/s (raw, then filtered)
+_W0 = _E0 + 12                                  # this tick's 12 normals, then 12 noise values
+_T0 = _W0 + 12                                  # temporaries:
+_TR_Y, _TR_X, _TP_S, _TY_Y, _TY_X = range(_T0, _T0 + 5)        # atan2/asin arguments (truth)
+_HCR, _HSR, _HCP, _HSP, _HCY, _HSY = range(_T0 + 5, _T0 + 11)  # cos/sin of half angles
+_ER_Y, _ER_X, _EP_S, _EY_Y, _EY_X = range(_T0 + 11, _T0 + 16)  # atan2/asin arguments (est.)
+_COSYAW, _SINYAW, _SPX, _SPY, _SPZ = range(_T0 + 16, _T0 + 21)  # position stage inputs
+_DES_X, _MEAS_X, _DES_Y, _MEAS_Y, _MEAS_VX, _MEAS_VY = range(_T0 + 21, _T0 + 27)
+_VX_SP, _VY_SP, _VZ_SP, _UX, _UY, _UVZ = range(_T0 + 27, _T0 + 33)   # PID outputs
+_RR, _PR, _YR, _NGYY, _RRO, _PRO, _YRO = range(_T0 + 33, _T0 + 40)   # attitude, rate PIDs
+N_B = _T0 + 40
+
+_IDLE = N_INT                                   # powerDist.idleThrust
+_M0 = N_INT + 1                                 # motor commands m1 … m4
+_RESTF = N_INT + 5                              # plant: the lane comes to rest this tick
+_CRASHV = N_INT + 6                             # plant: crash code of this tick
+N_BI = N_INT + 7
+
+
+# ---------------------------------------------------------------- lanes in and out
 @njit(cache=True, nogil=True, error_model="numpy")
-def _pid_pos(S: np.ndarray, G: np.ndarray, j: int, pid: int, des: float, meas: float,
-             new: bool, c: Constants) -> float:
-    """``Pid2021.update`` / ``Pid2026.update`` with the D filter on, not a yaw angle."""
-    b = PIDS + pid * PID_SLOTS
-    prev = S[j, b + PREV]
-    integ = S[j, b + INTEG]
-    d1 = S[j, b + D1]
-    d2 = S[j, b + D2]
-    kp = G[j, pid, KP]
-    ki = G[j, pid, KI]
-    kd = G[j, pid, KD]
-    kff = G[j, pid, KFF]
-    ilim = G[j, pid, ILIM]
-    olim = G[j, pid, OLIM]
+def _load_lane(B: np.ndarray, BI: np.ndarray, ln: int, S: np.ndarray, IS: np.ndarray,
+               G: np.ndarray, L: np.ndarray, idle: np.ndarray, j: int) -> None:
+    """Flight ``j``'s state, gains and limits into lane ``ln``."""
+    for f in range(N_FLOAT):
+        B[f * LN + ln] = S[j, f]
+    for pid in range(N_PIDS):
+        for fl in range(N_FIELDS):
+            B[(_G0 + pid * N_FIELDS + fl) * LN + ln] = G[j, pid, fl]
+    for f in range(N_LIMITS):
+        B[(_L0 + f) * LN + ln] = L[j, f]
+    for f in range(N_INT):
+        BI[f * LN + ln] = IS[j, f]
+    BI[_IDLE * LN + ln] = idle[j]
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _store_lane(B: np.ndarray, BI: np.ndarray, ln: int, S: np.ndarray, IS: np.ndarray,
+                j: int) -> None:
+    """Lane ``ln``'s state back into flight ``j``'s rows."""
+    for f in range(N_FLOAT):
+        S[j, f] = B[f * LN + ln]
+    for f in range(N_INT):
+        IS[j, f] = BI[f * LN + ln]
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _park_lane(B: np.ndarray, BI: np.ndarray, ln: int) -> None:
+    """An empty lane: a drone at rest with zero gains, limits and thrust. The vector stages
+    fly every lane; a finished flight's lane flies this from then on, finite and cheap (it
+    never lifts off), and nothing of it is written back."""
+    for f in range(N_B):
+        B[f * LN + ln] = 0.0
+    B[QW * LN + ln] = 1.0
+    for f in range(N_BI):
+        BI[f * LN + ln] = 0
+    BI[ON_GROUND * LN + ln] = 1
+    BI[STATUS * LN + ln] = COMPLETE
+    BI[HOLD_START * LN + ln] = -1
+    BI[T_FIRST * LN + ln] = -1
+
+
+# ---------------------------------------------------------------- firmware stages (lanes)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _lanes_pid_pos(B: np.ndarray, pid: int, des_f: int, meas_f: int, out_f: int, new: bool,
+                   c: Constants) -> None:
+    """``Pid2021.update`` / ``Pid2026.update`` with the D filter on, not a yaw angle, for
+    every lane: ``B[out_f] = pid(B[des_f], B[meas_f])``."""
+    b = (PIDS + pid * PID_SLOTS) * LN
+    g = (_G0 + pid * N_FIELDS) * LN
     dt = c.pos_dt
-    error = des - meas
-    if new:
-        deriv = (prev - meas) / dt
-        prev = meas
-    else:
-        deriv = (error - prev) / dt
-        prev = error
-    # Lpf2p.apply
-    sf = deriv - c.pf_a1 * d1 - c.pf_a2 * d2
-    if sf - sf != 0.0:
-        sf = deriv
-    deriv = c.pf_b0 * sf + c.pf_b1 * d1 + c.pf_b2 * d2
-    if deriv != deriv:
-        deriv = 0.0
-    integ = integ + error * dt
-    if ilim != 0.0:
-        if integ < -ilim:
-            integ = -ilim
-        elif integ > ilim:
-            integ = ilim
-    if new:
-        output = kp * error + ki * integ + kd * deriv + kff * des
-    else:
-        output = kp * error + ki * integ + kd * deriv
-    if olim != 0.0:
-        if output < -olim:
-            output = -olim
-        elif output > olim:
-            output = olim
-    S[j, b + PREV] = prev
-    S[j, b + INTEG] = integ
-    S[j, b + D1] = sf
-    S[j, b + D2] = d1
-    return output
+    a1 = c.pf_a1
+    a2 = c.pf_a2
+    b0 = c.pf_b0
+    b1 = c.pf_b1
+    b2 = c.pf_b2
+    for ln in range(LN):
+        prev = B[b + PREV * LN + ln]
+        integ = B[b + INTEG * LN + ln]
+        d1 = B[b + D1 * LN + ln]
+        d2 = B[b + D2 * LN + ln]
+        kp = B[g + KP * LN + ln]
+        ki = B[g + KI * LN + ln]
+        kd = B[g + KD * LN + ln]
+        kff = B[g + KFF * LN + ln]
+        ilim = B[g + ILIM * LN + ln]
+        olim = B[g + OLIM * LN + ln]
+        des = B[des_f * LN + ln]
+        meas = B[meas_f * LN + ln]
+        error = des - meas
+        if new:
+            deriv = (prev - meas) / dt
+            prev = meas
+        else:
+            deriv = (error - prev) / dt
+            prev = error
+        # Lpf2p.apply
+        sf = deriv - a1 * d1 - a2 * d2
+        if sf - sf != 0.0:
+            sf = deriv
+        deriv = b0 * sf + b1 * d1 + b2 * d2
+        if deriv != deriv:
+            deriv = 0.0
+        integ = integ + error * dt
+        if ilim != 0.0:
+            if integ < -ilim:
+                integ = -ilim
+            elif integ > ilim:
+                integ = ilim
+        if new:
+            output = kp * error + ki * integ + kd * deriv + kff * des
+        else:
+            output = kp * error + ki * integ + kd * deriv
+        if olim != 0.0:
+            if output < -olim:
+                output = -olim
+            elif output > olim:
+                output = olim
+        B[b + PREV * LN + ln] = prev
+        B[b + INTEG * LN + ln] = integ
+        B[b + D1 * LN + ln] = sf
+        B[b + D2 * LN + ln] = d1
+        B[out_f * LN + ln] = output
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _pid_att(S: np.ndarray, G: np.ndarray, j: int, pid: int, sp: float, meas: float,
-             new: bool, yaw: bool, dt: float) -> float:
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _lanes_pid_att(B: np.ndarray, pid: int, sp_f: int, meas_f: int, out_f: int, new: bool,
+                   yaw: bool, dt: float) -> None:
     """One attitude or rate PID as ``FirmwareController.step`` inlines it (no filter, no
     output limit; ``yaw``: the error, and on 2026.08 the derivative's difference, wrapped
-    once into ±180)."""
-    b = PIDS + pid * PID_SLOTS
-    prev = S[j, b + PREV]
-    integ = S[j, b + INTEG]
-    kp = G[j, pid, KP]
-    ki = G[j, pid, KI]
-    kd = G[j, pid, KD]
-    kff = G[j, pid, KFF]
-    lim = G[j, pid, ILIM]
-    e = sp - meas
-    if yaw:
-        if e > 180.0:
-            e -= 360.0
-        elif e < -180.0:
-            e += 360.0
-    if new:
-        delta = prev - meas
+    once into ±180), for every lane: ``B[out_f] = pid(B[sp_f], B[meas_f])``."""
+    b = (PIDS + pid * PID_SLOTS) * LN
+    g = (_G0 + pid * N_FIELDS) * LN
+    for ln in range(LN):
+        prev = B[b + PREV * LN + ln]
+        integ = B[b + INTEG * LN + ln]
+        kp = B[g + KP * LN + ln]
+        ki = B[g + KI * LN + ln]
+        kd = B[g + KD * LN + ln]
+        kff = B[g + KFF * LN + ln]
+        lim = B[g + ILIM * LN + ln]
+        sp = B[sp_f * LN + ln]
+        meas = B[meas_f * LN + ln]
+        e = sp - meas
         if yaw:
-            if delta > 180.0:
-                delta -= 360.0
-            elif delta < -180.0:
-                delta += 360.0
-        deriv = delta / dt
-        prev = meas
-    else:
-        deriv = (e - prev) / dt
-        prev = e
-    if deriv != deriv:
-        deriv = 0.0
-    i = integ + e * dt
-    if i > lim:
-        i = lim
-    elif i < -lim:
-        i = -lim
-    out = kp * e + ki * i + kd * deriv
-    if new:
-        out += kff * sp
-    S[j, b + PREV] = prev
-    S[j, b + INTEG] = i
-    return out
+            if e > 180.0:
+                e -= 360.0
+            elif e < -180.0:
+                e += 360.0
+        if new:
+            delta = prev - meas
+            if yaw:
+                if delta > 180.0:
+                    delta -= 360.0
+                elif delta < -180.0:
+                    delta += 360.0
+            deriv = delta / dt
+            prev = meas
+        else:
+            deriv = (e - prev) / dt
+            prev = e
+        if deriv != deriv:
+            deriv = 0.0
+        i = integ + e * dt
+        if i > lim:
+            i = lim
+        elif i < -lim:
+            i = -lim
+        out = kp * e + ki * i + kd * deriv
+        if new:
+            out += kff * sp
+        B[b + PREV * LN + ln] = prev
+        B[b + INTEG * LN + ln] = i
+        B[out_f * LN + ln] = out
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _lanes_gyro_lpf(B: np.ndarray, i1: int, g_f: int, c: Constants) -> None:
+    """One gyro axis through the driver's low-pass (``lpf2pApply`` with b2 = b0) twice with
+    the same sample — ticks 2k+1 and 2k+2 — for every lane: ``B[g_f]`` = the second output."""
+    a1 = c.gf_a1
+    a2 = c.gf_a2
+    b0 = c.gf_b0
+    b1 = c.gf_b1
+    for ln in range(LN):
+        g = B[g_f * LN + ln]
+        d1 = B[i1 * LN + ln]
+        d2 = B[(i1 + 1) * LN + ln]
+        sf = g - a1 * d1 - a2 * d2   # tick 2k+1 (its output is not used)
+        if sf - sf != 0.0:
+            sf = g
+        d2 = d1
+        d1 = sf
+        sf = g - a1 * d1 - a2 * d2   # tick 2k+2
+        if sf - sf != 0.0:
+            sf = g
+        B[(i1 + 1) * LN + ln] = d1
+        B[i1 * LN + ln] = sf
+        B[g_f * LN + ln] = b0 * sf + b1 * d1 + b0 * d2
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _saturate_int16(v: float) -> int:
     """``saturate_int16``: clamp to ±32767, truncate toward 0, NaN → 0."""
     if v > _INT16_MAX_F:
@@ -408,126 +531,136 @@ def _saturate_int16(v: float) -> int:
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _gyro_lpf(S: np.ndarray, j: int, i1: int, g: float, c: Constants) -> float:
-    """One gyro axis through the driver's low-pass (``lpf2pApply`` with b2 = b0)."""
-    d1 = S[j, i1]
-    d2 = S[j, i1 + 1]
-    sf = g - c.gf_a1 * d1 - c.gf_a2 * d2
-    if sf - sf != 0.0:
-        sf = g
-    S[j, i1 + 1] = d1
-    S[j, i1] = sf
-    return c.gf_b0 * sf + c.gf_b1 * d1 + c.gf_b0 * d2
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def _reset_all(S: np.ndarray, j: int, new: bool, x: float, y: float, z: float, roll: float,
+def _reset_all(B: np.ndarray, ln: int, new: bool, x: float, y: float, z: float, roll: float,
                pitch: float, yaw: float) -> None:
     """``attitudeControllerResetAllPID`` + ``positionControllerResetAllPID``: integrals to
     0; previous error to 0 (``Pid2021.reset``) or previous measurement to the current value
     (``Pid2026.reset(actual)``: attitude and position, rates and velocities to 0)."""
     for pid in range(12):
-        S[j, PIDS + pid * PID_SLOTS + INTEG] = 0.0
+        B[(PIDS + pid * PID_SLOTS + INTEG) * LN + ln] = 0.0
     b = PIDS + PREV
-    S[j, b + PID_ROLL * PID_SLOTS] = roll if new else 0.0
-    S[j, b + PID_PITCH * PID_SLOTS] = pitch if new else 0.0
-    S[j, b + PID_YAW * PID_SLOTS] = yaw if new else 0.0
-    S[j, b + PID_X * PID_SLOTS] = x if new else 0.0
-    S[j, b + PID_Y * PID_SLOTS] = y if new else 0.0
-    S[j, b + PID_Z * PID_SLOTS] = z if new else 0.0
+    B[(b + PID_ROLL * PID_SLOTS) * LN + ln] = roll if new else 0.0
+    B[(b + PID_PITCH * PID_SLOTS) * LN + ln] = pitch if new else 0.0
+    B[(b + PID_YAW * PID_SLOTS) * LN + ln] = yaw if new else 0.0
+    B[(b + PID_X * PID_SLOTS) * LN + ln] = x if new else 0.0
+    B[(b + PID_Y * PID_SLOTS) * LN + ln] = y if new else 0.0
+    B[(b + PID_Z * PID_SLOTS) * LN + ln] = z if new else 0.0
     for pid in (PID_RR, PID_PR, PID_YR, PID_VX, PID_VY, PID_VZ):
-        S[j, b + pid * PID_SLOTS] = 0.0
+        B[(b + pid * PID_SLOTS) * LN + ln] = 0.0
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _reinitialize(S: np.ndarray, j: int, x: float, y: float, z: float, roll: float,
+def _reinitialize(B: np.ndarray, ln: int, x: float, y: float, z: float, roll: float,
                   pitch: float, yaw: float) -> None:
     """2026.08 ``controllerPidReinitialize``: all PIDs reset, D filters zeroed, roll/pitch
     setpoint = current roll/pitch."""
-    _reset_all(S, j, True, x, y, z, roll, pitch, yaw)
+    _reset_all(B, ln, True, x, y, z, roll, pitch, yaw)
     for pid in range(6):
-        S[j, PIDS + pid * PID_SLOTS + D1] = 0.0
-        S[j, PIDS + pid * PID_SLOTS + D2] = 0.0
-    S[j, ROLL_SP] = roll
-    S[j, PITCH_SP] = pitch
+        B[(PIDS + pid * PID_SLOTS + D1) * LN + ln] = 0.0
+        B[(PIDS + pid * PID_SLOTS + D2) * LN + ln] = 0.0
+    B[ROLL_SP * LN + ln] = roll
+    B[PITCH_SP * LN + ln] = pitch
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _thrust_zero(S: np.ndarray, IS: np.ndarray, j: int, new: bool, x: float, y: float,
-                 z: float, roll: float, pitch: float, yaw: float) -> None:
-    """``FirmwareController._thrust_zero``: controls 0, all PIDs reset, yaw setpoint = yaw
-    (and on 2026.08 ``controllerPidReinitialize``)."""
-    IS[j, C_ROLL] = 0
-    IS[j, C_PITCH] = 0
-    IS[j, C_YAW] = 0
-    _reset_all(S, j, new, x, y, z, roll, pitch, yaw)
-    S[j, YAW_SP] = yaw
+def _thrust_zero(B: np.ndarray, BI: np.ndarray, ln: int, new: bool) -> None:
+    """``FirmwareController._thrust_zero`` with lane ``ln``'s estimate: controls 0, all
+    PIDs reset, yaw setpoint = yaw (and on 2026.08 ``controllerPidReinitialize``)."""
+    x = B[_EPX * LN + ln]
+    y = B[_EPY * LN + ln]
+    z = B[_EPZ * LN + ln]
+    roll = B[_ATT_R * LN + ln]
+    pitch = B[_ATT_P * LN + ln]
+    yaw = B[_ATT_Y * LN + ln]
+    BI[C_ROLL * LN + ln] = 0
+    BI[C_PITCH * LN + ln] = 0
+    BI[C_YAW * LN + ln] = 0
+    _reset_all(B, ln, new, x, y, z, roll, pitch, yaw)
+    B[YAW_SP * LN + ln] = yaw
     if new:
-        _reinitialize(S, j, x, y, z, roll, pitch, yaw)
+        _reinitialize(B, ln, x, y, z, roll, pitch, yaw)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _position(S: np.ndarray, G: np.ndarray, L: np.ndarray, j: int, sx: float, sy: float,
-              sz: float, x: float, y: float, z: float, vx: float, vy: float, vz: float,
-              yaw_deg: float, c: Constants) -> tuple[float, float, float]:
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _lanes_position(B: np.ndarray, c: Constants) -> None:
     """``PositionController2021/2026.update`` (modeAbs on all axes, world-frame velocity
-    setpoint 0) → (roll_sp, pitch_sp, thrust). The six PIDs run in the same order in both
-    variants; only their inputs and the output rotation differ."""
+    setpoint 0) for every lane, from ``_SPX…`` and the estimate, ``_COSYAW``/``_SINYAW``
+    of its yaw → ``ROLL_SP``, ``PITCH_SP``, ``THRUST``. The six PIDs run in the same order
+    in both variants; only their inputs and the output rotation differ."""
     new = c.new
-    roll_limit = L[j, L_ROLL_LIMIT]
-    pitch_limit = L[j, L_PITCH_LIMIT]
-    thrust_base = L[j, L_THRUST_BASE]
-    thrust_min = L[j, L_THRUST_MIN]
-    yaw = yaw_deg * c.deg2rad
-    cosyaw = math.cos(yaw)
-    sinyaw = math.sin(yaw)
-    if new:  # into the yaw-aligned frame
-        des_x = sx * cosyaw + sy * sinyaw
-        meas_x = x * cosyaw + y * sinyaw
-        des_y = -sx * sinyaw + sy * cosyaw
-        meas_y = -x * sinyaw + y * cosyaw
-        meas_vx = vx * cosyaw + vy * sinyaw
-        meas_vy = -vx * sinyaw + vy * cosyaw
-    else:    # world frame
-        des_x = sx
-        meas_x = x
-        des_y = sy
-        meas_y = y
-        meas_vx = vx
-        meas_vy = vy
-    vx_sp = _pid_pos(S, G, j, PID_X, des_x, meas_x, new, c)
-    vy_sp = _pid_pos(S, G, j, PID_Y, des_y, meas_y, new, c)
-    vz_sp = _pid_pos(S, G, j, PID_Z, sz, z, new, c)
-    ux = _pid_pos(S, G, j, PID_VX, vx_sp, meas_vx, new, c)
-    uy = _pid_pos(S, G, j, PID_VY, vy_sp, meas_vy, new, c)
-    u_vz = _pid_pos(S, G, j, PID_VZ, vz_sp, vz, new, c)
-    if new:
-        pitch = -ux
-        roll = -uy
-    else:
-        pitch = -(ux * cosyaw) - (uy * sinyaw)
-        roll = -(uy * cosyaw) + (ux * sinyaw)
-    if roll < -roll_limit:
-        roll = -roll_limit
-    elif roll > roll_limit:
-        roll = roll_limit
-    if pitch < -pitch_limit:
-        pitch = -pitch_limit
-    elif pitch > pitch_limit:
-        pitch = pitch_limit
-    # PositionController._thrust
-    thrust = u_vz * c.thrust_scale + thrust_base
-    if thrust < thrust_min:
-        thrust = thrust_min
-    if new:
-        if thrust < 0.0:
-            thrust = 0.0
-        elif thrust > _UINT16_MAX:
-            thrust = float(_UINT16_MAX)
-    return roll, pitch, thrust
+    for ln in range(LN):
+        cosyaw = B[_COSYAW * LN + ln]
+        sinyaw = B[_SINYAW * LN + ln]
+        sx = B[_SPX * LN + ln]
+        sy = B[_SPY * LN + ln]
+        x = B[_EPX * LN + ln]
+        y = B[_EPY * LN + ln]
+        vx = B[_VELX * LN + ln]
+        vy = B[_VELY * LN + ln]
+        if new:  # into the yaw-aligned frame
+            des_x = sx * cosyaw + sy * sinyaw
+            meas_x = x * cosyaw + y * sinyaw
+            des_y = -sx * sinyaw + sy * cosyaw
+            meas_y = -x * sinyaw + y * cosyaw
+            meas_vx = vx * cosyaw + vy * sinyaw
+            meas_vy = -vx * sinyaw + vy * cosyaw
+        else:    # world frame
+            des_x = sx
+            meas_x = x
+            des_y = sy
+            meas_y = y
+            meas_vx = vx
+            meas_vy = vy
+        B[_DES_X * LN + ln] = des_x
+        B[_MEAS_X * LN + ln] = meas_x
+        B[_DES_Y * LN + ln] = des_y
+        B[_MEAS_Y * LN + ln] = meas_y
+        B[_MEAS_VX * LN + ln] = meas_vx
+        B[_MEAS_VY * LN + ln] = meas_vy
+    _lanes_pid_pos(B, PID_X, _DES_X, _MEAS_X, _VX_SP, new, c)
+    _lanes_pid_pos(B, PID_Y, _DES_Y, _MEAS_Y, _VY_SP, new, c)
+    _lanes_pid_pos(B, PID_Z, _SPZ, _EPZ, _VZ_SP, new, c)
+    _lanes_pid_pos(B, PID_VX, _VX_SP, _MEAS_VX, _UX, new, c)
+    _lanes_pid_pos(B, PID_VY, _VY_SP, _MEAS_VY, _UY, new, c)
+    _lanes_pid_pos(B, PID_VZ, _VZ_SP, _VELZ, _UVZ, new, c)
+    scale = c.thrust_scale
+    for ln in range(LN):
+        ux = B[_UX * LN + ln]
+        uy = B[_UY * LN + ln]
+        cosyaw = B[_COSYAW * LN + ln]
+        sinyaw = B[_SINYAW * LN + ln]
+        roll_limit = B[(_L0 + L_ROLL_LIMIT) * LN + ln]
+        pitch_limit = B[(_L0 + L_PITCH_LIMIT) * LN + ln]
+        if new:
+            pitch = -ux
+            roll = -uy
+        else:
+            pitch = -(ux * cosyaw) - (uy * sinyaw)
+            roll = -(uy * cosyaw) + (ux * sinyaw)
+        if roll < -roll_limit:
+            roll = -roll_limit
+        elif roll > roll_limit:
+            roll = roll_limit
+        if pitch < -pitch_limit:
+            pitch = -pitch_limit
+        elif pitch > pitch_limit:
+            pitch = pitch_limit
+        # PositionController._thrust
+        thrust = B[_UVZ * LN + ln] * scale + B[(_L0 + L_THRUST_BASE) * LN + ln]
+        thrust_min = B[(_L0 + L_THRUST_MIN) * LN + ln]
+        if thrust < thrust_min:
+            thrust = thrust_min
+        if new:
+            if thrust < 0.0:
+                thrust = 0.0
+            elif thrust > _UINT16_MAX:
+                thrust = float(_UINT16_MAX)
+        B[ROLL_SP * LN + ln] = roll
+        B[PITCH_SP * LN + ln] = pitch
+        B[THRUST * LN + ln] = thrust
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _to_int32(v: float) -> int:
     """``power_distribution.to_int32``: truncate toward 0, saturate, NaN → 0."""
     if v != v:
@@ -540,24 +673,10 @@ def _to_int32(v: float) -> int:
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _mix(new: bool, thrust: float, roll: int, pitch: int, yaw: int, idle: int
-         ) -> tuple[int, int, int, int]:
-    """``power_distribution_2021`` / ``_2026``: legacy X mixing + the variant's saturation."""
-    if 0.0 <= thrust < _THRUST_FAST:
-        t = int(thrust)
-        r = roll // 2 if roll >= 0 else -(-roll // 2)
-        p = pitch // 2 if pitch >= 0 else -(-pitch // 2)
-        m1 = t - r + p + yaw
-        m2 = t - r - p - yaw
-        m3 = t + r - p + yaw
-        m4 = t + r + p - yaw
-    else:  # mix_legacy's literal float path (NaN, negative or huge thrust)
-        r = int(roll / 2)
-        p = int(pitch / 2)
-        m1 = _to_int32(thrust - r + p + yaw)
-        m2 = _to_int32(thrust - r - p - yaw)
-        m3 = _to_int32(thrust + r - p + yaw)
-        m4 = _to_int32(thrust + r + p - yaw)
+def _saturate_motors(new: bool, m1: int, m2: int, m3: int, m4: int, idle: int
+                     ) -> tuple[int, int, int, int]:
+    """The variant's saturation (``saturate_cap`` / ``saturate_clamp``), then the idle
+    thrust floor."""
     if new:  # saturate_cap
         hi = m1
         if m2 > hi:
@@ -586,6 +705,62 @@ def _mix(new: bool, thrust: float, roll: int, pitch: int, yaw: int, idle: int
     if m4 < idle:
         m4 = idle
     return m1, m2, m3, m4
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _mix_int(t: int, roll: int, pitch: int, yaw: int) -> tuple[int, int, int, int]:
+    """``mix_legacy`` on integers (thrust in [0, 1e9)): halves truncated toward 0."""
+    r = roll // 2 if roll >= 0 else -(-roll // 2)
+    p = pitch // 2 if pitch >= 0 else -(-pitch // 2)
+    return t - r + p + yaw, t - r - p - yaw, t + r - p + yaw, t + r + p - yaw
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _mix(new: bool, thrust: float, roll: int, pitch: int, yaw: int, idle: int
+         ) -> tuple[int, int, int, int]:
+    """``power_distribution_2021`` / ``_2026``: legacy X mixing + the variant's saturation."""
+    if 0.0 <= thrust < _THRUST_FAST:
+        m1, m2, m3, m4 = _mix_int(int(thrust), roll, pitch, yaw)
+    else:  # mix_legacy's literal float path (NaN, negative or huge thrust)
+        r = int(roll / 2)
+        p = int(pitch / 2)
+        m1 = _to_int32(thrust - r + p + yaw)
+        m2 = _to_int32(thrust - r - p - yaw)
+        m3 = _to_int32(thrust + r - p + yaw)
+        m4 = _to_int32(thrust + r + p - yaw)
+    return _saturate_motors(new, m1, m2, m3, m4, idle)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _lanes_rates_and_mix(B: np.ndarray, BI: np.ndarray, c: Constants) -> None:
+    """The three attitude and three rate PIDs, ``saturate_int16`` and the mixer's integer
+    path for every lane (lanes with thrust 0 or outside [0, 1e9) are redone in the scalar
+    fix-up of :func:`_fly_lanes`)."""
+    new = c.new
+    dt = c.att_dt
+    _lanes_pid_att(B, PID_ROLL, ROLL_SP, _ATT_R, _RR, new, False, dt)
+    _lanes_pid_att(B, PID_PITCH, PITCH_SP, _ATT_P, _PR, new, False, dt)
+    _lanes_pid_att(B, PID_YAW, YAW_SP, _ATT_Y, _YR, new, True, dt)
+    for ln in range(LN):
+        B[_NGYY * LN + ln] = -B[_GYY * LN + ln]
+    _lanes_pid_att(B, PID_RR, _RR, _GYX, _RRO, new, False, dt)
+    _lanes_pid_att(B, PID_PR, _PR, _NGYY, _PRO, new, False, dt)
+    _lanes_pid_att(B, PID_YR, _YR, _GYZ, _YRO, new, False, dt)
+    for ln in range(LN):
+        c_roll = _saturate_int16(B[_RRO * LN + ln])
+        c_pitch = _saturate_int16(B[_PRO * LN + ln])
+        c_yaw = -_saturate_int16(B[_YRO * LN + ln])
+        thrust = B[THRUST * LN + ln]
+        t = int(thrust) if 0.0 <= thrust < _THRUST_FAST else 0   # else: the fix-up's
+        m1, m2, m3, m4 = _mix_int(t, c_roll, c_pitch, c_yaw)
+        m1, m2, m3, m4 = _saturate_motors(new, m1, m2, m3, m4, BI[_IDLE * LN + ln])
+        BI[C_ROLL * LN + ln] = c_roll
+        BI[C_PITCH * LN + ln] = c_pitch
+        BI[C_YAW * LN + ln] = c_yaw
+        BI[_M0 * LN + ln] = m1
+        BI[(_M0 + 1) * LN + ln] = m2
+        BI[(_M0 + 2) * LN + ln] = m3
+        BI[(_M0 + 3) * LN + ln] = m4
 
 
 # ================================================================ plant pieces (scalars)
@@ -694,28 +869,33 @@ def _check_crash(px: float, py: float, pz: float, vx: float, vy: float, vz: floa
     return 0
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _plant_step(S: np.ndarray, IS: np.ndarray, j: int, p1: int, p2: int, p3: int, p4: int,
-                c: Constants) -> int:
-    """``Plant.step(pwm)`` with ``MotorModel.update``; returns the crash code (0 = none)."""
-    px = S[j, PX]
-    py = S[j, PY]
-    pz = S[j, PZ]
-    vx = S[j, VX]
-    vy = S[j, VY]
-    vz = S[j, VZ]
-    qw = S[j, QW]
-    qx = S[j, QX]
-    qy = S[j, QY]
-    qz = S[j, QZ]
-    wx = S[j, WX]
-    wy = S[j, WY]
-    wz = S[j, WZ]
-    r1 = S[j, R1]
-    r2 = S[j, R2]
-    r3 = S[j, R3]
-    r4 = S[j, R4]
-    on_ground = IS[j, ON_GROUND]
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _plant_lane(B: np.ndarray, BI: np.ndarray, ln: int, rk4: bool, c: Constants) -> None:
+    """``Plant.step(pwm)`` with ``MotorModel.update`` for lane ``ln``, branch-free but for
+    the rest of ``Plant._rest``: ``BI[_RESTF]`` says the lane comes to rest (the scalar
+    fix-up does it), ``BI[_CRASHV]`` is the crash code otherwise (0 = none)."""
+    px = B[PX * LN + ln]
+    py = B[PY * LN + ln]
+    pz = B[PZ * LN + ln]
+    vx = B[VX * LN + ln]
+    vy = B[VY * LN + ln]
+    vz = B[VZ * LN + ln]
+    qw = B[QW * LN + ln]
+    qx = B[QX * LN + ln]
+    qy = B[QY * LN + ln]
+    qz = B[QZ * LN + ln]
+    wx = B[WX * LN + ln]
+    wy = B[WY * LN + ln]
+    wz = B[WZ * LN + ln]
+    r1 = B[R1 * LN + ln]
+    r2 = B[R2 * LN + ln]
+    r3 = B[R3 * LN + ln]
+    r4 = B[R4 * LN + ln]
+    on_ground = BI[ON_GROUND * LN + ln]
+    p1 = BI[_M0 * LN + ln]
+    p2 = BI[(_M0 + 1) * LN + ln]
+    p3 = BI[(_M0 + 2) * LN + ln]
+    p4 = BI[(_M0 + 3) * LN + ln]
     # ---- MotorModel.update
     c3 = c.c3
     c2 = c.c2
@@ -723,10 +903,10 @@ def _plant_step(S: np.ndarray, IS: np.ndarray, j: int, p1: int, p2: int, p3: int
     c0 = c.c0
     a = c.alpha
     st = c.max_step
-    u1 = ((c3 * p1 + c2) * p1 + c1) * p1 + c0 if p1 else 0.0
-    u2 = ((c3 * p2 + c2) * p2 + c1) * p2 + c0 if p2 else 0.0
-    u3 = ((c3 * p3 + c2) * p3 + c1) * p3 + c0 if p3 else 0.0
-    u4 = ((c3 * p4 + c2) * p4 + c1) * p4 + c0 if p4 else 0.0
+    u1 = ((c3 * p1 + c2) * p1 + c1) * p1 + c0 if p1 != 0 else 0.0
+    u2 = ((c3 * p2 + c2) * p2 + c1) * p2 + c0 if p2 != 0 else 0.0
+    u3 = ((c3 * p3 + c2) * p3 + c1) * p3 + c0 if p3 != 0 else 0.0
+    u4 = ((c3 * p4 + c2) * p4 + c1) * p4 + c0 if p4 != 0 else 0.0
     if a < 1.0:
         d1 = (u1 - r1) * a
         d2 = (u2 - r2) * a
@@ -756,19 +936,30 @@ def _plant_step(S: np.ndarray, IS: np.ndarray, j: int, p1: int, p2: int, p3: int
     tz = c.km * (w2 + w4 - w1 - w3)
     thrust = kf * (w1 + w2 + w3 + w4)
     # ---- Plant.step: ground contact (resting, lift-off, touchdown), crash check
+    if rk4:
+        npx, npy, npz, nvx, nvy, nvz, nqw, nqx, nqy, nqz, nwx, nwy, nwz = _step_rk4(
+            px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, thrust, tx, ty, tz, c.dt, c)
+    else:
+        npx, npy, npz, nvx, nvy, nvz, nqw, nqx, nqy, nqz, nwx, nwy, nwz = _step_euler(
+            px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, thrust, tx, ty, tz, c.dt, c)
     crash = 0
     rest = False
     if pz <= 0.0 and vz <= 0.0 and thrust * (1.0 - 2.0 * (qx * qx + qy * qy)) < c.mg:
-        rest = not on_ground    # resting: no integration; clamped once
+        rest = on_ground == 0   # resting: no integration; clamped once
     else:
-        if c.rk4:
-            px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz = _step_rk4(
-                px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, thrust, tx, ty, tz,
-                c.dt, c)
-        else:
-            px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz = _step_euler(
-                px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, thrust, tx, ty, tz,
-                c.dt, c)
+        px = npx
+        py = npy
+        pz = npz
+        vx = nvx
+        vy = nvy
+        vz = nvz
+        qw = nqw
+        qx = nqx
+        qy = nqy
+        qz = nqz
+        wx = nwx
+        wy = nwy
+        wz = nwz
         if pz < 0.0:  # touchdown
             if 1.0 - 2.0 * (qx * qx + qy * qy) < 0.0:
                 pz = 0.0
@@ -781,51 +972,49 @@ def _plant_step(S: np.ndarray, IS: np.ndarray, j: int, p1: int, p2: int, p3: int
         else:
             on_ground = 0
             crash = _check_crash(px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, c)
-    if rest:  # Plant._rest, then _check_crash
-        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-        pz = 0.0
-        vx = 0.0
-        vy = 0.0
-        vz = 0.0
-        wx = 0.0
-        wy = 0.0
-        wz = 0.0
-        qw = math.cos(0.5 * yaw)
-        qx = 0.0
-        qy = 0.0
-        qz = math.sin(0.5 * yaw)
-        on_ground = 1
-        crash = _check_crash(px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, c)
-    S[j, PX] = px
-    S[j, PY] = py
-    S[j, PZ] = pz
-    S[j, VX] = vx
-    S[j, VY] = vy
-    S[j, VZ] = vz
-    S[j, QW] = qw
-    S[j, QX] = qx
-    S[j, QY] = qy
-    S[j, QZ] = qz
-    S[j, WX] = wx
-    S[j, WY] = wy
-    S[j, WZ] = wz
-    S[j, R1] = r1
-    S[j, R2] = r2
-    S[j, R3] = r3
-    S[j, R4] = r4
-    IS[j, ON_GROUND] = on_ground
-    return crash
+    B[PX * LN + ln] = px
+    B[PY * LN + ln] = py
+    B[PZ * LN + ln] = pz
+    B[VX * LN + ln] = vx
+    B[VY * LN + ln] = vy
+    B[VZ * LN + ln] = vz
+    B[QW * LN + ln] = qw
+    B[QX * LN + ln] = qx
+    B[QY * LN + ln] = qy
+    B[QZ * LN + ln] = qz
+    B[WX * LN + ln] = wx
+    B[WY * LN + ln] = wy
+    B[WZ * LN + ln] = wz
+    B[R1 * LN + ln] = r1
+    B[R2 * LN + ln] = r2
+    B[R3 * LN + ln] = r3
+    B[R4 * LN + ln] = r4
+    BI[ON_GROUND * LN + ln] = on_ground
+    BI[_RESTF * LN + ln] = 1 if rest else 0
+    BI[_CRASHV * LN + ln] = crash
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _rest_lane(B: np.ndarray, BI: np.ndarray, ln: int, c: Constants) -> int:
+    """``Plant._rest`` (level at the current yaw, on the ground, still), then
+    ``_check_crash``: the crash code."""
+    qw = B[QW * LN + ln]
+    qx = B[QX * LN + ln]
+    qy = B[QY * LN + ln]
+    qz = B[QZ * LN + ln]
+    yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    for f in (PZ, VX, VY, VZ, WX, WY, WZ, QX, QY):
+        B[f * LN + ln] = 0.0
+    qw = math.cos(0.5 * yaw)
+    qz = math.sin(0.5 * yaw)
+    B[QW * LN + ln] = qw
+    B[QZ * LN + ln] = qz
+    BI[ON_GROUND * LN + ln] = 1
+    return _check_crash(B[PX * LN + ln], B[PY * LN + ln], 0.0, 0.0, 0.0, 0.0, qw, 0.0, 0.0,
+                        qz, 0.0, 0.0, 0.0, c)
 
 
 # ================================================================ flights in lockstep
-# Per-lane scratch E[lane, :] of one tick: the estimate and its firmware-unit conversion.
-_EPX, _EPY, _EPZ = 0, 1, 2            # position estimate
-_ATT_R, _ATT_P, _ATT_Y = 3, 4, 5      # attitude, deg (legacy pitch)
-_VELX, _VELY, _VELZ = 6, 7, 8         # world velocity of the estimate
-_GYX, _GYY, _GYZ = 9, 10, 11          # gyro, deg/s (raw, then filtered)
-_N_E = 12
-
-
 @njit(cache=True, nogil=True, error_model="numpy")
 def _fly_lanes(
     cols: np.ndarray, k0: int, nt: int, white: np.ndarray, P: np.ndarray, S: np.ndarray,
@@ -834,30 +1023,31 @@ def _fly_lanes(
     over: np.ndarray, wp: np.ndarray, wdir: np.ndarray, hold: np.ndarray, sig: np.ndarray,
     gms: np.ndarray, c: Constants,
 ) -> None:
-    """Flights ``cols`` (lanes; ``white[ln]``: the normals of ``cols[ln]``) from tick ``k0``
-    for at most ``nt`` ticks, each until it ends (then ``IS[j, DONE]`` = 1): ``run_fast``'s
-    loop. All lanes are at the same tick; each stage of the tick loops over the lanes, so
-    the CPU overlaps the independent flights' dependency chains (one flight alone is
-    latency-bound: its libm calls and PID arithmetic each wait for the previous)."""
+    """Flights ``cols`` (at most :data:`LANES`; ``white[ln]``: the normals of ``cols[ln]``)
+    from tick ``k0`` for at most ``nt`` ticks, each until it ends (then ``IS[j, DONE]`` =
+    1): ``run_fast``'s loop, all lanes at the same tick (see the block's comment above)."""
     nl = cols.shape[0]
-    E = np.empty((nl, _N_E))
-    W = np.empty((nl, 12))                    # this tick's 12 standard normals per lane
-    # the lanes' PCG64 states (inline noise), in registers-to-be for the whole call
-    s_hi = np.empty(nl, dtype=np.uint64)
-    s_lo = np.empty(nl, dtype=np.uint64)
-    i_hi = np.empty(nl, dtype=np.uint64)
-    i_lo = np.empty(nl, dtype=np.uint64)
-    for ln in range(nl):
-        s_hi[ln] = P[cols[ln], P_STATE_HI]
-        s_lo[ln] = P[cols[ln], P_STATE_LO]
-        i_hi[ln] = P[cols[ln], P_INC_HI]
-        i_lo[ln] = P[cols[ln], P_INC_LO]
-    M = np.empty((nl, 4), dtype=np.int64)
-    alive = np.empty(nl, dtype=np.bool_)
+    if nl > LN:
+        raise ValueError("_fly_lanes: more flights than LANES")
+    B = np.empty(N_B * LN)
+    BI = np.empty(N_BI * LN, dtype=np.int64)
+    s_hi = np.zeros(LN, dtype=np.uint64)     # the lanes' PCG64 states (inline noise)
+    s_lo = np.zeros(LN, dtype=np.uint64)
+    i_hi = np.zeros(LN, dtype=np.uint64)
+    i_lo = np.zeros(LN, dtype=np.uint64)
+    alive = np.zeros(LN, dtype=np.bool_)
     n_alive = 0
+    for ln in range(LN):
+        _park_lane(B, BI, ln)
     for ln in range(nl):
-        alive[ln] = IS[cols[ln], DONE] == 0
-        if alive[ln]:
+        j = cols[ln]
+        s_hi[ln] = P[j, P_STATE_HI]
+        s_lo[ln] = P[j, P_STATE_LO]
+        i_hi[ln] = P[j, P_INC_HI]
+        i_lo[ln] = P[j, P_INC_LO]
+        if IS[j, DONE] == 0:
+            _load_lane(B, BI, ln, S, IS, G, L, idle, j)
+            alive[ln] = True
             n_alive += 1
     nw = wp.shape[0]
     new = c.new
@@ -871,82 +1061,87 @@ def _fly_lanes(
         k = k0 + r
         position_tick = (2 * k + 2) % 10 == 0
         has_sp = k >= k_first  # run_fast: no setpoint before the first position tick
+        # ---- SensorNoise.sample: the next row of 12 normals per lane
         if c.inline_noise:
-            # SensorNoise's next row of 12 normals per lane, from its PCG64; consecutive
-            # draws are of different lanes, so their state chains overlap in the CPU
+            # from the lane's PCG64; consecutive draws are of different lanes, so their
+            # state chains overlap in the CPU
             for i in range(12):
                 for ln in range(nl):
                     if alive[ln]:
-                        W[ln, i], s_hi[ln], s_lo[ln] = _normal(s_hi[ln], s_lo[ln], i_hi[ln],
-                                                               i_lo[ln])
-        # ---- SensorNoise.sample, Sensors.measure, OnboardController's conversions
-        for ln in range(nl):
-            if not alive[ln]:
-                continue
-            j = cols[ln]
-            if not c.inline_noise:
-                for i in range(12):
-                    W[ln, i] = white[ln, r, i]
-            if c.correlated:
-                for i in range(12):
-                    S[j, GM + i] = a_gm * S[j, GM + i] + gms[i] * W[ln, i]
-                n0 = S[j, GM + 0]
-                n1 = S[j, GM + 1]
-                n2 = S[j, GM + 2]
-                n3 = S[j, GM + 3]
-                n4 = S[j, GM + 4]
-                n5 = S[j, GM + 5]
-                n6 = S[j, GM + 6]
-                n7 = S[j, GM + 7]
-                n8 = S[j, GM + 8]
-                n9 = S[j, GM + 9]
-                n10 = S[j, GM + 10]
-                n11 = S[j, GM + 11]
-            else:
-                n0 = W[ln, 0] * sig[0]
-                n1 = W[ln, 1] * sig[1]
-                n2 = W[ln, 2] * sig[2]
-                n3 = W[ln, 3] * sig[3]
-                n4 = W[ln, 4] * sig[4]
-                n5 = W[ln, 5] * sig[5]
-                n6 = W[ln, 6] * sig[6]
-                n7 = W[ln, 7] * sig[7]
-                n8 = W[ln, 8] * sig[8]
-                n9 = W[ln, 9] * sig[9]
-                n10 = W[ln, 10] * sig[10]
-                n11 = W[ln, 11] * sig[11]
-            qw = S[j, QW]
-            qx = S[j, QX]
-            qy = S[j, QY]
-            qz = S[j, QZ]
+                        B[(_W0 + i) * LN + ln], s_hi[ln], s_lo[ln] = _normal(
+                            s_hi[ln], s_lo[ln], i_hi[ln], i_lo[ln])
+        else:
+            for ln in range(nl):
+                if alive[ln]:
+                    for i in range(12):
+                        B[(_W0 + i) * LN + ln] = white[ln, r, i]
+        if c.correlated:
+            for i in range(12):
+                gi = gms[i]
+                for ln in range(LN):
+                    v = a_gm * B[(GM + i) * LN + ln] + gi * B[(_W0 + i) * LN + ln]
+                    B[(GM + i) * LN + ln] = v
+                    B[(_W0 + i) * LN + ln] = v
+        else:
+            for i in range(12):
+                si = sig[i]
+                for ln in range(LN):
+                    B[(_W0 + i) * LN + ln] = B[(_W0 + i) * LN + ln] * si
+        # ---- Sensors.measure (quat_to_euler of the truth: its arguments)
+        for ln in range(LN):
+            qw = B[QW * LN + ln]
+            qx = B[QX * LN + ln]
+            qy = B[QY * LN + ln]
+            qz = B[QZ * LN + ln]
             xy2 = qx * qx + qy * qy  # the sweep's max tilt (true attitude)
-            if xy2 > S[j, XY2MAX]:
-                S[j, XY2MAX] = xy2
+            if xy2 > B[XY2MAX * LN + ln]:
+                B[XY2MAX * LN + ln] = xy2
             sinp = 2.0 * (qw * qy - qz * qx)
             if sinp > 1.0:
                 sinp = 1.0
             elif sinp < -1.0:
                 sinp = -1.0
-            roll = math.atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy)) + n6
-            pitch = math.asin(sinp) + n7
-            yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz)) + n8
+            B[_TR_Y * LN + ln] = 2.0 * (qw * qx + qy * qz)
+            B[_TR_X * LN + ln] = 1.0 - 2.0 * (qx * qx + qy * qy)
+            B[_TP_S * LN + ln] = sinp
+            B[_TY_Y * LN + ln] = 2.0 * (qw * qz + qx * qy)
+            B[_TY_X * LN + ln] = 1.0 - 2.0 * (qy * qy + qz * qz)
+        # the C library: noisy Euler angles, then euler_to_quat's half-angle sines/cosines
+        for ln in range(nl):
+            if not alive[ln]:
+                continue
+            roll = math.atan2(B[_TR_Y * LN + ln], B[_TR_X * LN + ln]) + B[(_W0 + 6) * LN + ln]
+            pitch = math.asin(B[_TP_S * LN + ln]) + B[(_W0 + 7) * LN + ln]
+            yaw = math.atan2(B[_TY_Y * LN + ln], B[_TY_X * LN + ln]) + B[(_W0 + 8) * LN + ln]
             if not (-pi < yaw and yaw <= pi):
                 yaw = math.atan2(math.sin(yaw), math.cos(yaw))
-            cr = math.cos(0.5 * roll)
-            sr = math.sin(0.5 * roll)
-            cp = math.cos(0.5 * pitch)
-            sp = math.sin(0.5 * pitch)
-            cy = math.cos(0.5 * yaw)
-            sy = math.sin(0.5 * yaw)
+            B[_HCR * LN + ln] = math.cos(0.5 * roll)
+            B[_HSR * LN + ln] = math.sin(0.5 * roll)
+            B[_HCP * LN + ln] = math.cos(0.5 * pitch)
+            B[_HSP * LN + ln] = math.sin(0.5 * pitch)
+            B[_HCY * LN + ln] = math.cos(0.5 * yaw)
+            B[_HSY * LN + ln] = math.sin(0.5 * yaw)
+        # euler_to_quat; the body twist of ground_truth/odom rotated back with the true
+        # attitude (rotate_inverse, then rotate), plus the noise; OnboardController's
+        # conversions (quat_to_euler's arguments, the world velocity, the gyro in deg/s)
+        for ln in range(LN):
+            cr = B[_HCR * LN + ln]
+            sr = B[_HSR * LN + ln]
+            cp = B[_HCP * LN + ln]
+            sp = B[_HSP * LN + ln]
+            cy = B[_HCY * LN + ln]
+            sy = B[_HSY * LN + ln]
             ew = cr * cp * cy + sr * sp * sy
             ex = sr * cp * cy - cr * sp * sy
             ey = cr * sp * cy + sr * cp * sy
             ez = cr * cp * sy - sr * sp * cy
-            # Sensors.measure gets ground_truth/odom's body twist and rotates it back with
-            # the true attitude (rotate_inverse, then rotate), then adds the noise
-            vx = S[j, VX]
-            vy = S[j, VY]
-            vz = S[j, VZ]
+            qw = B[QW * LN + ln]
+            qx = B[QX * LN + ln]
+            qy = B[QY * LN + ln]
+            qz = B[QZ * LN + ln]
+            vx = B[VX * LN + ln]
+            vy = B[VY * LN + ln]
+            vz = B[VZ * LN + ln]
             mx = -qx
             my = -qy
             mz = -qz
@@ -959,9 +1154,9 @@ def _fly_lanes(
             tx = 2.0 * (qy * bz - qz * by)
             ty = 2.0 * (qz * bx - qx * bz)
             tz = 2.0 * (qx * by - qy * bx)
-            vxn = bx + qw * tx + (qy * tz - qz * ty) + n3
-            vyn = by + qw * ty + (qz * tx - qx * tz) + n4
-            vzn = bz + qw * tz + (qx * ty - qy * tx) + n5
+            vxn = bx + qw * tx + (qy * tz - qz * ty) + B[(_W0 + 3) * LN + ln]
+            vyn = by + qw * ty + (qz * tx - qx * tz) + B[(_W0 + 4) * LN + ln]
+            vzn = bz + qw * tz + (qx * ty - qy * tx) + B[(_W0 + 5) * LN + ln]
             mx = -ex  # rotate_inverse = rotate with the conjugate
             my = -ey
             mz = -ez
@@ -971,184 +1166,190 @@ def _fly_lanes(
             lx = vxn + ew * tx + (my * tz - mz * ty)
             ly = vyn + ew * ty + (mz * tx - mx * tz)
             lz = vzn + ew * tz + (mx * ty - my * tx)
-            E[ln, _EPX] = S[j, PX] + n0
-            E[ln, _EPY] = S[j, PY] + n1
-            E[ln, _EPZ] = S[j, PZ] + n2
+            B[_EPX * LN + ln] = B[PX * LN + ln] + B[_W0 * LN + ln]
+            B[_EPY * LN + ln] = B[PY * LN + ln] + B[(_W0 + 1) * LN + ln]
+            B[_EPZ * LN + ln] = B[PZ * LN + ln] + B[(_W0 + 2) * LN + ln]
             # OnboardController.step: the estimate in the firmware's units
             sinp = 2.0 * (ew * ey - ez * ex)
             if sinp > 1.0:
                 sinp = 1.0
             elif sinp < -1.0:
                 sinp = -1.0
-            E[ln, _ATT_R] = math.atan2(2.0 * (ew * ex + ey * ez),
-                                       1.0 - 2.0 * (ex * ex + ey * ey)) * deg
-            E[ln, _ATT_P] = -math.asin(sinp) * deg
-            E[ln, _ATT_Y] = math.atan2(2.0 * (ew * ez + ex * ey),
-                                       1.0 - 2.0 * (ey * ey + ez * ez)) * deg
+            B[_ER_Y * LN + ln] = 2.0 * (ew * ex + ey * ez)
+            B[_ER_X * LN + ln] = 1.0 - 2.0 * (ex * ex + ey * ey)
+            B[_EP_S * LN + ln] = sinp
+            B[_EY_Y * LN + ln] = 2.0 * (ew * ez + ex * ey)
+            B[_EY_X * LN + ln] = 1.0 - 2.0 * (ey * ey + ez * ez)
             tx = 2.0 * (ey * lz - ez * ly)
             ty = 2.0 * (ez * lx - ex * lz)
             tz = 2.0 * (ex * ly - ey * lx)
-            E[ln, _VELX] = lx + ew * tx + (ey * tz - ez * ty)
-            E[ln, _VELY] = ly + ew * ty + (ez * tx - ex * tz)
-            E[ln, _VELZ] = lz + ew * tz + (ex * ty - ey * tx)
-            E[ln, _GYX] = (S[j, WX] + n9) * deg
-            E[ln, _GYY] = (S[j, WY] + n10) * deg
-            E[ln, _GYZ] = (S[j, WZ] + n11) * deg
+            B[_VELX * LN + ln] = lx + ew * tx + (ey * tz - ez * ty)
+            B[_VELY * LN + ln] = ly + ew * ty + (ez * tx - ex * tz)
+            B[_VELZ * LN + ln] = lz + ew * tz + (ex * ty - ey * tx)
+            B[_GYX * LN + ln] = (B[WX * LN + ln] + B[(_W0 + 9) * LN + ln]) * deg
+            B[_GYY * LN + ln] = (B[WY * LN + ln] + B[(_W0 + 10) * LN + ln]) * deg
+            B[_GYZ * LN + ln] = (B[WZ * LN + ln] + B[(_W0 + 11) * LN + ln]) * deg
+        for ln in range(nl):  # the C library again: the estimate's Euler angles
+            if not alive[ln]:
+                continue
+            B[_ATT_R * LN + ln] = math.atan2(B[_ER_Y * LN + ln], B[_ER_X * LN + ln]) * deg
+            B[_ATT_P * LN + ln] = -math.asin(B[_EP_S * LN + ln]) * deg
+            B[_ATT_Y * LN + ln] = math.atan2(B[_EY_Y * LN + ln], B[_EY_X * LN + ln]) * deg
         # ---- run_fast: the commander on position ticks (+ the sweep's overshoot)
         if position_tick:
             for ln in range(nl):
                 if not alive[ln]:
                     continue
                 j = cols[ln]
-                idx = IS[j, INDEX]
-                if k > k_first and IS[j, STATUS] == FLYING:
-                    proj = ((S[j, PX] - wp[idx, 0]) * wdir[idx, 0]
-                            + (S[j, PY] - wp[idx, 1]) * wdir[idx, 1])
-                    proj += (S[j, PZ] - wp[idx, 2]) * wdir[idx, 2]
+                idx = BI[INDEX * LN + ln]
+                if k > k_first and BI[STATUS * LN + ln] == FLYING:
+                    proj = ((B[PX * LN + ln] - wp[idx, 0]) * wdir[idx, 0]
+                            + (B[PY * LN + ln] - wp[idx, 1]) * wdir[idx, 1])
+                    proj += (B[PZ * LN + ln] - wp[idx, 2]) * wdir[idx, 2]
                     if proj > over[j, idx]:
                         over[j, idx] = proj
                 # Commander.update
-                if IS[j, STATUS] == WAITING:
-                    IS[j, STATUS] = FLYING
-                    IS[j, T_FIRST] = k
+                if BI[STATUS * LN + ln] == WAITING:
+                    BI[STATUS * LN + ln] = FLYING
+                    BI[T_FIRST * LN + ln] = k
                     t_start[j, 0] = k
                 while True:
-                    idx = IS[j, INDEX]
-                    dx = E[ln, _EPX] - wp[idx, 0]
-                    dy = E[ln, _EPY] - wp[idx, 1]
-                    dz = E[ln, _EPZ] - wp[idx, 2]
+                    idx = BI[INDEX * LN + ln]
+                    dx = B[_EPX * LN + ln] - wp[idx, 0]
+                    dy = B[_EPY * LN + ln] - wp[idx, 1]
+                    dz = B[_EPZ * LN + ln] - wp[idx, 2]
                     if not dx * dx + dy * dy + dz * dz <= c.tol2:
-                        IS[j, HOLD_START] = -1
+                        BI[HOLD_START * LN + ln] = -1
                         break
-                    if IS[j, HOLD_START] == -1:
-                        IS[j, HOLD_START] = k
+                    if BI[HOLD_START * LN + ln] == -1:
+                        BI[HOLD_START * LN + ln] = k
                         entries[j, idx] += 1
                         if t_reached[j, idx] == -1:
                             t_reached[j, idx] = k
-                    if k - IS[j, HOLD_START] < hold[idx]:
+                    if k - BI[HOLD_START * LN + ln] < hold[idx]:
                         break
                     t_done[j, idx] = k
-                    IS[j, HOLD_START] = -1
+                    BI[HOLD_START * LN + ln] = -1
                     idx += 1
-                    IS[j, INDEX] = idx
+                    BI[INDEX * LN + ln] = idx
                     if idx >= nw:
-                        IS[j, STATUS] = COMPLETE
-                        IS[j, K_END] = k
+                        BI[STATUS * LN + ln] = COMPLETE
+                        BI[K_END * LN + ln] = k
                         break
                     t_start[j, idx] = k
         # ---- FirmwareController.step, tick 2k+1 (not an attitude tick), and the gyro
         # filter of tick 2k+2 (the same raw sample again)
+        if c.gyro_on:
+            _lanes_gyro_lpf(B, GX1, _GYX, c)
+            _lanes_gyro_lpf(B, GY1, _GYY, c)
+            _lanes_gyro_lpf(B, GZ1, _GYZ, c)
         for ln in range(nl):
             if not alive[ln]:
                 continue
-            j = cols[ln]
-            if c.gyro_on:
-                gx = E[ln, _GYX]
-                gy = E[ln, _GYY]
-                gz = E[ln, _GYZ]
-                _gyro_lpf(S, j, GX1, gx, c)
-                _gyro_lpf(S, j, GY1, gy, c)
-                _gyro_lpf(S, j, GZ1, gz, c)
-                E[ln, _GYX] = _gyro_lpf(S, j, GX1, gx, c)
-                E[ln, _GYY] = _gyro_lpf(S, j, GY1, gy, c)
-                E[ln, _GYZ] = _gyro_lpf(S, j, GZ1, gz, c)
-            if new and has_sp != (IS[j, PREV_MODE] == 1):
-                IS[j, PREV_MODE] = 1 if has_sp else 0
-                _reinitialize(S, j, E[ln, _EPX], E[ln, _EPY], E[ln, _EPZ], E[ln, _ATT_R],
-                              E[ln, _ATT_P], E[ln, _ATT_Y])
-            if S[j, THRUST] == 0.0:
-                _thrust_zero(S, IS, j, new, E[ln, _EPX], E[ln, _EPY], E[ln, _EPZ],
-                             E[ln, _ATT_R], E[ln, _ATT_P], E[ln, _ATT_Y])
-            # tick 2k+2 (its mode-change test cannot fire: same setpoint as tick 2k+1)
-            if has_sp:
-                S[j, YAW_SP] = c.yaw_sp
+            if new and has_sp != (BI[PREV_MODE * LN + ln] == 1):
+                BI[PREV_MODE * LN + ln] = 1 if has_sp else 0
+                _reinitialize(B, ln, B[_EPX * LN + ln], B[_EPY * LN + ln], B[_EPZ * LN + ln],
+                              B[_ATT_R * LN + ln], B[_ATT_P * LN + ln], B[_ATT_Y * LN + ln])
+            if B[THRUST * LN + ln] == 0.0:
+                _thrust_zero(B, BI, ln, new)
+        # tick 2k+2 (its mode-change test cannot fire: same setpoint as tick 2k+1)
+        if has_sp:
+            for ln in range(LN):
+                B[YAW_SP * LN + ln] = c.yaw_sp
         # ---- tick 2k+2: position and velocity PIDs when (2k+2) % 10 == 0 (these ticks
         # always have a setpoint: the commander gives the first one on the first of them)
         if position_tick:
             for ln in range(nl):
                 if not alive[ln]:
                     continue
-                j = cols[ln]
-                spi = IS[j, INDEX] if IS[j, INDEX] < nw else nw - 1
-                ro, pi_, th = _position(S, G, L, j, wp[spi, 0], wp[spi, 1], wp[spi, 2],
-                                        E[ln, _EPX], E[ln, _EPY], E[ln, _EPZ], E[ln, _VELX],
-                                        E[ln, _VELY], E[ln, _VELZ], E[ln, _ATT_Y], c)
-                S[j, ROLL_SP] = ro
-                S[j, PITCH_SP] = pi_
-                S[j, THRUST] = th
+                spi = BI[INDEX * LN + ln]
+                if spi >= nw:
+                    spi = nw - 1
+                B[_SPX * LN + ln] = wp[spi, 0]
+                B[_SPY * LN + ln] = wp[spi, 1]
+                B[_SPZ * LN + ln] = wp[spi, 2]
+                yaw = B[_ATT_Y * LN + ln] * c.deg2rad
+                B[_COSYAW * LN + ln] = math.cos(yaw)
+                B[_SINYAW * LN + ln] = math.sin(yaw)
+            _lanes_position(B, c)
         # ---- tick 2k+2: attitude and rate PIDs, thrust-zero reset, mixing
-        dt = c.att_dt
-        for ln in range(nl):
+        if not has_sp:  # manual overrides with the null setpoint
+            for ln in range(LN):
+                B[THRUST * LN + ln] = 0.0
+                B[ROLL_SP * LN + ln] = 0.0
+                B[PITCH_SP * LN + ln] = 0.0
+        _lanes_rates_and_mix(B, BI, c)
+        for ln in range(nl):  # the scalar fix-up: thrust 0, or the mixer's float path
             if not alive[ln]:
                 continue
-            j = cols[ln]
-            if has_sp:
-                roll_sp = S[j, ROLL_SP]
-                pitch_sp = S[j, PITCH_SP]
-            else:  # manual overrides with the null setpoint
-                S[j, THRUST] = 0.0
-                S[j, ROLL_SP] = 0.0
-                S[j, PITCH_SP] = 0.0
-                roll_sp = 0.0
-                pitch_sp = 0.0
-            att_r = E[ln, _ATT_R]
-            att_p = E[ln, _ATT_P]
-            att_y = E[ln, _ATT_Y]
-            rr = _pid_att(S, G, j, PID_ROLL, roll_sp, att_r, new, False, dt)
-            pr = _pid_att(S, G, j, PID_PITCH, pitch_sp, att_p, new, False, dt)
-            yr = _pid_att(S, G, j, PID_YAW, S[j, YAW_SP], att_y, new, True, dt)
-            c_roll = _saturate_int16(_pid_att(S, G, j, PID_RR, rr, E[ln, _GYX], new, False,
-                                              dt))
-            c_pitch = _saturate_int16(_pid_att(S, G, j, PID_PR, pr, -E[ln, _GYY], new, False,
-                                               dt))
-            c_yaw = -_saturate_int16(_pid_att(S, G, j, PID_YR, yr, E[ln, _GYZ], new, False,
-                                              dt))
-            thrust = S[j, THRUST]
+            thrust = B[THRUST * LN + ln]
             if thrust == 0.0:
-                _thrust_zero(S, IS, j, new, E[ln, _EPX], E[ln, _EPY], E[ln, _EPZ], att_r,
-                             att_p, att_y)
-                m = idle[j]   # the mixer's output for thrust 0
-                M[ln, 0] = m
-                M[ln, 1] = m
-                M[ln, 2] = m
-                M[ln, 3] = m
-            else:
-                IS[j, C_ROLL] = c_roll
-                IS[j, C_PITCH] = c_pitch
-                IS[j, C_YAW] = c_yaw
-                m1, m2, m3, m4 = _mix(new, thrust, c_roll, c_pitch, c_yaw, idle[j])
-                M[ln, 0] = m1
-                M[ln, 1] = m2
-                M[ln, 2] = m3
-                M[ln, 3] = m4
-        # ---- run_fast: complete? timeout? plant step, crashed?
+                _thrust_zero(B, BI, ln, new)
+                m = BI[_IDLE * LN + ln]   # the mixer's output for thrust 0
+                BI[_M0 * LN + ln] = m
+                BI[(_M0 + 1) * LN + ln] = m
+                BI[(_M0 + 2) * LN + ln] = m
+                BI[(_M0 + 3) * LN + ln] = m
+            elif not (0.0 <= thrust < _THRUST_FAST):
+                m1, m2, m3, m4 = _mix(new, thrust, BI[C_ROLL * LN + ln],
+                                      BI[C_PITCH * LN + ln], BI[C_YAW * LN + ln],
+                                      BI[_IDLE * LN + ln])
+                BI[_M0 * LN + ln] = m1
+                BI[(_M0 + 1) * LN + ln] = m2
+                BI[(_M0 + 2) * LN + ln] = m3
+                BI[(_M0 + 3) * LN + ln] = m4
+        # ---- run_fast: complete? timeout? (no plant step then)
         for ln in range(nl):
             if not alive[ln]:
                 continue
-            j = cols[ln]
-            if IS[j, STATUS] == COMPLETE:
-                IS[j, K_LOOP] = k
+            if BI[STATUS * LN + ln] == COMPLETE:
+                BI[K_LOOP * LN + ln] = k
             elif k >= c.max_tick:
-                IS[j, STATUS] = TIMEOUT
-                IS[j, K_END] = k
-                IS[j, K_LOOP] = k
+                BI[STATUS * LN + ln] = TIMEOUT
+                BI[K_END * LN + ln] = k
+                BI[K_LOOP * LN + ln] = k
             else:
-                crash = _plant_step(S, IS, j, M[ln, 0], M[ln, 1], M[ln, 2], M[ln, 3], c)
-                if not crash:
-                    continue
-                IS[j, STATUS] = CRASHED
-                IS[j, CRASH] = crash
-                IS[j, K_END] = k + 1
-                IS[j, K_LOOP] = k + 1
-                xy2 = S[j, QX] * S[j, QX] + S[j, QY] * S[j, QY]  # never measured: count it
-                if xy2 > S[j, XY2MAX]:
-                    S[j, XY2MAX] = xy2
-            IS[j, DONE] = 1
+                continue
+            BI[DONE * LN + ln] = 1
+            _store_lane(B, BI, ln, S, IS, cols[ln])
+            _park_lane(B, BI, ln)
+            alive[ln] = False
+            n_alive -= 1
+        # ---- the plant step, then the rest of a lane coming to rest; crashed?
+        if c.rk4:
+            for ln in range(LN):
+                _plant_lane(B, BI, ln, True, c)
+        else:
+            for ln in range(LN):
+                _plant_lane(B, BI, ln, False, c)
+        for ln in range(nl):
+            if not alive[ln]:
+                continue
+            crash = BI[_CRASHV * LN + ln]
+            if BI[_RESTF * LN + ln] != 0:
+                crash = _rest_lane(B, BI, ln, c)
+            if not crash:
+                continue
+            BI[STATUS * LN + ln] = CRASHED
+            BI[CRASH * LN + ln] = crash
+            BI[K_END * LN + ln] = k + 1
+            BI[K_LOOP * LN + ln] = k + 1
+            qx = B[QX * LN + ln]
+            qy = B[QY * LN + ln]
+            xy2 = qx * qx + qy * qy  # never measured: count it
+            if xy2 > B[XY2MAX * LN + ln]:
+                B[XY2MAX * LN + ln] = xy2
+            BI[DONE * LN + ln] = 1
+            _store_lane(B, BI, ln, S, IS, cols[ln])
+            _park_lane(B, BI, ln)
             alive[ln] = False
             n_alive -= 1
     for ln in range(nl):
-        P[cols[ln], P_STATE_HI] = s_hi[ln]
-        P[cols[ln], P_STATE_LO] = s_lo[ln]
+        j = cols[ln]
+        if alive[ln]:
+            _store_lane(B, BI, ln, S, IS, j)
+        P[j, P_STATE_HI] = s_hi[ln]
+        P[j, P_STATE_LO] = s_lo[ln]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
