@@ -310,6 +310,9 @@ def pcg_rows(seeds: list[int]) -> np.ndarray:
 # the idle thrust, the motor commands and temporaries.
 LANES = 16
 LN = LANES
+NZ_TICKS = 16
+"""Ticks of normals a lane draws at a time (inline noise): one lane's PCG64 in registers
+for 192 draws in a row, instead of one draw per lane in turn through memory."""
 
 _G0 = N_FLOAT                                   # gains: _G0 + pid·N_FIELDS + field
 _L0 = _G0 + N_PIDS * N_FIELDS                   # limits: _L0 + L_*
@@ -1035,6 +1038,7 @@ def _fly_lanes(
     s_lo = np.zeros(LN, dtype=np.uint64)
     i_hi = np.zeros(LN, dtype=np.uint64)
     i_lo = np.zeros(LN, dtype=np.uint64)
+    Z = np.zeros((LN, NZ_TICKS * 12))        # the lanes' next rows of normals
     alive = np.zeros(LN, dtype=np.bool_)
     n_alive = 0
     for ln in range(LN):
@@ -1063,13 +1067,22 @@ def _fly_lanes(
         has_sp = k >= k_first  # run_fast: no setpoint before the first position tick
         # ---- SensorNoise.sample: the next row of 12 normals per lane
         if c.inline_noise:
-            # from the lane's PCG64; consecutive draws are of different lanes, so their
-            # state chains overlap in the CPU
-            for i in range(12):
+            q = r % NZ_TICKS
+            if q == 0:  # the lanes' next NZ_TICKS rows (at most to the end of this call)
+                nz = min(NZ_TICKS, nt - r) * 12
                 for ln in range(nl):
                     if alive[ln]:
-                        B[(_W0 + i) * LN + ln], s_hi[ln], s_lo[ln] = _normal(
-                            s_hi[ln], s_lo[ln], i_hi[ln], i_lo[ln])
+                        sh = s_hi[ln]
+                        sl = s_lo[ln]
+                        ih = i_hi[ln]
+                        il = i_lo[ln]
+                        for m in range(nz):
+                            Z[ln, m], sh, sl = _normal(sh, sl, ih, il)
+                        s_hi[ln] = sh
+                        s_lo[ln] = sl
+            for i in range(12):
+                for ln in range(LN):
+                    B[(_W0 + i) * LN + ln] = Z[ln, q * 12 + i]
         else:
             for ln in range(nl):
                 if alive[ln]:
