@@ -384,7 +384,7 @@ def _park_lane(B: np.ndarray, BI: np.ndarray, ln: int) -> None:
 
 # ---------------------------------------------------------------- firmware stages (lanes)
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _lanes_pid_pos(B: np.ndarray, pid: int, des_f: int, meas_f: int, out_f: int, new: bool,
+def _lanes_pid_pos(B: np.ndarray, nv: int, pid: int, des_f: int, meas_f: int, out_f: int, new: bool,
                    c: Constants) -> None:
     """``Pid2021.update`` / ``Pid2026.update`` with the D filter on, not a yaw angle, for
     every lane: ``B[out_f] = pid(B[des_f], B[meas_f])``."""
@@ -396,7 +396,7 @@ def _lanes_pid_pos(B: np.ndarray, pid: int, des_f: int, meas_f: int, out_f: int,
     b0 = c.pf_b0
     b1 = c.pf_b1
     b2 = c.pf_b2
-    for ln in range(LN):
+    for ln in range(nv):
         prev = B[b + PREV * LN + ln]
         integ = B[b + INTEG * LN + ln]
         d1 = B[b + D1 * LN + ln]
@@ -446,14 +446,14 @@ def _lanes_pid_pos(B: np.ndarray, pid: int, des_f: int, meas_f: int, out_f: int,
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _lanes_pid_att(B: np.ndarray, pid: int, sp_f: int, meas_f: int, out_f: int, new: bool,
+def _lanes_pid_att(B: np.ndarray, nv: int, pid: int, sp_f: int, meas_f: int, out_f: int, new: bool,
                    yaw: bool, dt: float) -> None:
     """One attitude or rate PID as ``FirmwareController.step`` inlines it (no filter, no
     output limit; ``yaw``: the error, and on 2026.08 the derivative's difference, wrapped
     once into ±180), for every lane: ``B[out_f] = pid(B[sp_f], B[meas_f])``."""
     b = (PIDS + pid * PID_SLOTS) * LN
     g = (_G0 + pid * N_FIELDS) * LN
-    for ln in range(LN):
+    for ln in range(nv):
         prev = B[b + PREV * LN + ln]
         integ = B[b + INTEG * LN + ln]
         kp = B[g + KP * LN + ln]
@@ -497,14 +497,14 @@ def _lanes_pid_att(B: np.ndarray, pid: int, sp_f: int, meas_f: int, out_f: int, 
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _lanes_gyro_lpf(B: np.ndarray, i1: int, g_f: int, c: Constants) -> None:
+def _lanes_gyro_lpf(B: np.ndarray, nv: int, i1: int, g_f: int, c: Constants) -> None:
     """One gyro axis through the driver's low-pass (``lpf2pApply`` with b2 = b0) twice with
     the same sample — ticks 2k+1 and 2k+2 — for every lane: ``B[g_f]`` = the second output."""
     a1 = c.gf_a1
     a2 = c.gf_a2
     b0 = c.gf_b0
     b1 = c.gf_b1
-    for ln in range(LN):
+    for ln in range(nv):
         g = B[g_f * LN + ln]
         d1 = B[i1 * LN + ln]
         d2 = B[(i1 + 1) * LN + ln]
@@ -585,13 +585,13 @@ def _thrust_zero(B: np.ndarray, BI: np.ndarray, ln: int, new: bool) -> None:
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _lanes_position(B: np.ndarray, c: Constants) -> None:
+def _lanes_position(B: np.ndarray, nv: int, c: Constants) -> None:
     """``PositionController2021/2026.update`` (modeAbs on all axes, world-frame velocity
     setpoint 0) for every lane, from ``_SPX…`` and the estimate, ``_COSYAW``/``_SINYAW``
     of its yaw → ``ROLL_SP``, ``PITCH_SP``, ``THRUST``. The six PIDs run in the same order
     in both variants; only their inputs and the output rotation differ."""
     new = c.new
-    for ln in range(LN):
+    for ln in range(nv):
         cosyaw = B[_COSYAW * LN + ln]
         sinyaw = B[_SINYAW * LN + ln]
         sx = B[_SPX * LN + ln]
@@ -620,14 +620,14 @@ def _lanes_position(B: np.ndarray, c: Constants) -> None:
         B[_MEAS_Y * LN + ln] = meas_y
         B[_MEAS_VX * LN + ln] = meas_vx
         B[_MEAS_VY * LN + ln] = meas_vy
-    _lanes_pid_pos(B, PID_X, _DES_X, _MEAS_X, _VX_SP, new, c)
-    _lanes_pid_pos(B, PID_Y, _DES_Y, _MEAS_Y, _VY_SP, new, c)
-    _lanes_pid_pos(B, PID_Z, _SPZ, _EPZ, _VZ_SP, new, c)
-    _lanes_pid_pos(B, PID_VX, _VX_SP, _MEAS_VX, _UX, new, c)
-    _lanes_pid_pos(B, PID_VY, _VY_SP, _MEAS_VY, _UY, new, c)
-    _lanes_pid_pos(B, PID_VZ, _VZ_SP, _VELZ, _UVZ, new, c)
+    _lanes_pid_pos(B, nv, PID_X, _DES_X, _MEAS_X, _VX_SP, new, c)
+    _lanes_pid_pos(B, nv, PID_Y, _DES_Y, _MEAS_Y, _VY_SP, new, c)
+    _lanes_pid_pos(B, nv, PID_Z, _SPZ, _EPZ, _VZ_SP, new, c)
+    _lanes_pid_pos(B, nv, PID_VX, _VX_SP, _MEAS_VX, _UX, new, c)
+    _lanes_pid_pos(B, nv, PID_VY, _VY_SP, _MEAS_VY, _UY, new, c)
+    _lanes_pid_pos(B, nv, PID_VZ, _VZ_SP, _VELZ, _UVZ, new, c)
     scale = c.thrust_scale
-    for ln in range(LN):
+    for ln in range(nv):
         ux = B[_UX * LN + ln]
         uy = B[_UY * LN + ln]
         cosyaw = B[_COSYAW * LN + ln]
@@ -735,21 +735,21 @@ def _mix(new: bool, thrust: float, roll: int, pitch: int, yaw: int, idle: int
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _lanes_rates_and_mix(B: np.ndarray, BI: np.ndarray, c: Constants) -> None:
+def _lanes_rates_and_mix(B: np.ndarray, BI: np.ndarray, nv: int, c: Constants) -> None:
     """The three attitude and three rate PIDs, ``saturate_int16`` and the mixer's integer
     path for every lane (lanes with thrust 0 or outside [0, 1e9) are redone in the scalar
     fix-up of :func:`_fly_lanes`)."""
     new = c.new
     dt = c.att_dt
-    _lanes_pid_att(B, PID_ROLL, ROLL_SP, _ATT_R, _RR, new, False, dt)
-    _lanes_pid_att(B, PID_PITCH, PITCH_SP, _ATT_P, _PR, new, False, dt)
-    _lanes_pid_att(B, PID_YAW, YAW_SP, _ATT_Y, _YR, new, True, dt)
-    for ln in range(LN):
+    _lanes_pid_att(B, nv, PID_ROLL, ROLL_SP, _ATT_R, _RR, new, False, dt)
+    _lanes_pid_att(B, nv, PID_PITCH, PITCH_SP, _ATT_P, _PR, new, False, dt)
+    _lanes_pid_att(B, nv, PID_YAW, YAW_SP, _ATT_Y, _YR, new, True, dt)
+    for ln in range(nv):
         B[_NGYY * LN + ln] = -B[_GYY * LN + ln]
-    _lanes_pid_att(B, PID_RR, _RR, _GYX, _RRO, new, False, dt)
-    _lanes_pid_att(B, PID_PR, _PR, _NGYY, _PRO, new, False, dt)
-    _lanes_pid_att(B, PID_YR, _YR, _GYZ, _YRO, new, False, dt)
-    for ln in range(LN):
+    _lanes_pid_att(B, nv, PID_RR, _RR, _GYX, _RRO, new, False, dt)
+    _lanes_pid_att(B, nv, PID_PR, _PR, _NGYY, _PRO, new, False, dt)
+    _lanes_pid_att(B, nv, PID_YR, _YR, _GYZ, _YRO, new, False, dt)
+    for ln in range(nv):
         c_roll = _saturate_int16(B[_RRO * LN + ln])
         c_pitch = _saturate_int16(B[_PRO * LN + ln])
         c_yaw = -_saturate_int16(B[_YRO * LN + ln])
@@ -1018,6 +1018,17 @@ def _rest_lane(B: np.ndarray, BI: np.ndarray, ln: int, c: Constants) -> int:
 
 
 # ================================================================ flights in lockstep
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _lanes_in_use(alive: np.ndarray, nl: int) -> int:
+    """The vector stages' lane count: up to the last live lane, rounded up to whole 4-lane
+    vectors (so one flight alone, or a block's last few, do not pay for 16)."""
+    top = 0
+    for ln in range(nl):
+        if alive[ln]:
+            top = ln + 1
+    return min(LN, (top + 3) // 4 * 4)
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _fly_lanes(
     cols: np.ndarray, k0: int, nt: int, white: np.ndarray, P: np.ndarray, S: np.ndarray,
@@ -1062,6 +1073,7 @@ def _fly_lanes(
     for r in range(nt):
         if n_alive == 0:
             break
+        nv = _lanes_in_use(alive, nl)
         k = k0 + r
         position_tick = (2 * k + 2) % 10 == 0
         has_sp = k >= k_first  # run_fast: no setpoint before the first position tick
@@ -1081,7 +1093,7 @@ def _fly_lanes(
                         s_hi[ln] = sh
                         s_lo[ln] = sl
             for i in range(12):
-                for ln in range(LN):
+                for ln in range(nv):
                     B[(_W0 + i) * LN + ln] = Z[ln, q * 12 + i]
         else:
             for ln in range(nl):
@@ -1091,17 +1103,17 @@ def _fly_lanes(
         if c.correlated:
             for i in range(12):
                 gi = gms[i]
-                for ln in range(LN):
+                for ln in range(nv):
                     v = a_gm * B[(GM + i) * LN + ln] + gi * B[(_W0 + i) * LN + ln]
                     B[(GM + i) * LN + ln] = v
                     B[(_W0 + i) * LN + ln] = v
         else:
             for i in range(12):
                 si = sig[i]
-                for ln in range(LN):
+                for ln in range(nv):
                     B[(_W0 + i) * LN + ln] = B[(_W0 + i) * LN + ln] * si
         # ---- Sensors.measure (quat_to_euler of the truth: its arguments)
-        for ln in range(LN):
+        for ln in range(nv):
             qw = B[QW * LN + ln]
             qx = B[QX * LN + ln]
             qy = B[QY * LN + ln]
@@ -1137,7 +1149,7 @@ def _fly_lanes(
         # euler_to_quat; the body twist of ground_truth/odom rotated back with the true
         # attitude (rotate_inverse, then rotate), plus the noise; OnboardController's
         # conversions (quat_to_euler's arguments, the world velocity, the gyro in deg/s)
-        for ln in range(LN):
+        for ln in range(nv):
             cr = B[_HCR * LN + ln]
             sr = B[_HSR * LN + ln]
             cp = B[_HCP * LN + ln]
@@ -1253,9 +1265,9 @@ def _fly_lanes(
         # ---- FirmwareController.step, tick 2k+1 (not an attitude tick), and the gyro
         # filter of tick 2k+2 (the same raw sample again)
         if c.gyro_on:
-            _lanes_gyro_lpf(B, GX1, _GYX, c)
-            _lanes_gyro_lpf(B, GY1, _GYY, c)
-            _lanes_gyro_lpf(B, GZ1, _GYZ, c)
+            _lanes_gyro_lpf(B, nv, GX1, _GYX, c)
+            _lanes_gyro_lpf(B, nv, GY1, _GYY, c)
+            _lanes_gyro_lpf(B, nv, GZ1, _GYZ, c)
         for ln in range(nl):
             if not alive[ln]:
                 continue
@@ -1267,7 +1279,7 @@ def _fly_lanes(
                 _thrust_zero(B, BI, ln, new)
         # tick 2k+2 (its mode-change test cannot fire: same setpoint as tick 2k+1)
         if has_sp:
-            for ln in range(LN):
+            for ln in range(nv):
                 B[YAW_SP * LN + ln] = c.yaw_sp
         # ---- tick 2k+2: position and velocity PIDs when (2k+2) % 10 == 0 (these ticks
         # always have a setpoint: the commander gives the first one on the first of them)
@@ -1284,14 +1296,14 @@ def _fly_lanes(
                 yaw = B[_ATT_Y * LN + ln] * c.deg2rad
                 B[_COSYAW * LN + ln] = math.cos(yaw)
                 B[_SINYAW * LN + ln] = math.sin(yaw)
-            _lanes_position(B, c)
+            _lanes_position(B, nv, c)
         # ---- tick 2k+2: attitude and rate PIDs, thrust-zero reset, mixing
         if not has_sp:  # manual overrides with the null setpoint
-            for ln in range(LN):
+            for ln in range(nv):
                 B[THRUST * LN + ln] = 0.0
                 B[ROLL_SP * LN + ln] = 0.0
                 B[PITCH_SP * LN + ln] = 0.0
-        _lanes_rates_and_mix(B, BI, c)
+        _lanes_rates_and_mix(B, BI, nv, c)
         for ln in range(nl):  # the scalar fix-up: thrust 0, or the mixer's float path
             if not alive[ln]:
                 continue
@@ -1330,10 +1342,10 @@ def _fly_lanes(
             n_alive -= 1
         # ---- the plant step, then the rest of a lane coming to rest; crashed?
         if c.rk4:
-            for ln in range(LN):
+            for ln in range(nv):
                 _plant_lane(B, BI, ln, True, c)
         else:
-            for ln in range(LN):
+            for ln in range(nv):
                 _plant_lane(B, BI, ln, False, c)
         for ln in range(nl):
             if not alive[ln]:
