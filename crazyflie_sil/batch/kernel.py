@@ -383,7 +383,7 @@ def _park_lane(B: np.ndarray, BI: np.ndarray, ln: int) -> None:
 
 
 # ---------------------------------------------------------------- firmware stages (lanes)
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _lanes_pid_pos(B: np.ndarray, nv: int, pid: int, des_f: int, meas_f: int, out_f: int, new: bool,
                    c: Constants) -> None:
     """``Pid2021.update`` / ``Pid2026.update`` with the D filter on, not a yaw angle, for
@@ -445,7 +445,7 @@ def _lanes_pid_pos(B: np.ndarray, nv: int, pid: int, des_f: int, meas_f: int, ou
         B[out_f * LN + ln] = output
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _lanes_pid_att(B: np.ndarray, nv: int, pid: int, sp_f: int, meas_f: int, out_f: int, new: bool,
                    yaw: bool, dt: float) -> None:
     """One attitude or rate PID as ``FirmwareController.step`` inlines it (no filter, no
@@ -496,7 +496,7 @@ def _lanes_pid_att(B: np.ndarray, nv: int, pid: int, sp_f: int, meas_f: int, out
         B[out_f * LN + ln] = out
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _lanes_gyro_lpf(B: np.ndarray, nv: int, i1: int, g_f: int, c: Constants) -> None:
     """One gyro axis through the driver's low-pass (``lpf2pApply`` with b2 = b0) twice with
     the same sample — ticks 2k+1 and 2k+2 — for every lane: ``B[g_f]`` = the second output."""
@@ -584,7 +584,7 @@ def _thrust_zero(B: np.ndarray, BI: np.ndarray, ln: int, new: bool) -> None:
         _reinitialize(B, ln, x, y, z, roll, pitch, yaw)
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _lanes_position(B: np.ndarray, nv: int, c: Constants) -> None:
     """``PositionController2021/2026.update`` (modeAbs on all axes, world-frame velocity
     setpoint 0) for every lane, from ``_SPX…`` and the estimate, ``_COSYAW``/``_SINYAW``
@@ -734,7 +734,7 @@ def _mix(new: bool, thrust: float, roll: int, pitch: int, yaw: int, idle: int
     return _saturate_motors(new, m1, m2, m3, m4, idle)
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _lanes_rates_and_mix(B: np.ndarray, BI: np.ndarray, nv: int, c: Constants) -> None:
     """The three attitude and three rate PIDs, ``saturate_int16`` and the mixer's integer
     path for every lane (lanes with thrust 0 or outside [0, 1e9) are redone in the scalar
@@ -872,129 +872,131 @@ def _check_crash(px: float, py: float, pz: float, vx: float, vy: float, vz: floa
     return 0
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _plant_lane(B: np.ndarray, BI: np.ndarray, ln: int, rk4: bool, c: Constants) -> None:
-    """``Plant.step(pwm)`` with ``MotorModel.update`` for lane ``ln``, branch-free but for
+@njit(cache=True, nogil=True, error_model="numpy")
+def _lanes_plant(B: np.ndarray, BI: np.ndarray, nv: int, c: Constants) -> None:
+    """``Plant.step(pwm)`` with ``MotorModel.update`` for every lane, branch-free but for
     the rest of ``Plant._rest``: ``BI[_RESTF]`` says the lane comes to rest (the scalar
     fix-up does it), ``BI[_CRASHV]`` is the crash code otherwise (0 = none)."""
-    px = B[PX * LN + ln]
-    py = B[PY * LN + ln]
-    pz = B[PZ * LN + ln]
-    vx = B[VX * LN + ln]
-    vy = B[VY * LN + ln]
-    vz = B[VZ * LN + ln]
-    qw = B[QW * LN + ln]
-    qx = B[QX * LN + ln]
-    qy = B[QY * LN + ln]
-    qz = B[QZ * LN + ln]
-    wx = B[WX * LN + ln]
-    wy = B[WY * LN + ln]
-    wz = B[WZ * LN + ln]
-    r1 = B[R1 * LN + ln]
-    r2 = B[R2 * LN + ln]
-    r3 = B[R3 * LN + ln]
-    r4 = B[R4 * LN + ln]
-    on_ground = BI[ON_GROUND * LN + ln]
-    p1 = BI[_M0 * LN + ln]
-    p2 = BI[(_M0 + 1) * LN + ln]
-    p3 = BI[(_M0 + 2) * LN + ln]
-    p4 = BI[(_M0 + 3) * LN + ln]
-    # ---- MotorModel.update
-    c3 = c.c3
-    c2 = c.c2
-    c1 = c.c1
-    c0 = c.c0
-    a = c.alpha
-    st = c.max_step
-    u1 = ((c3 * p1 + c2) * p1 + c1) * p1 + c0 if p1 != 0 else 0.0
-    u2 = ((c3 * p2 + c2) * p2 + c1) * p2 + c0 if p2 != 0 else 0.0
-    u3 = ((c3 * p3 + c2) * p3 + c1) * p3 + c0 if p3 != 0 else 0.0
-    u4 = ((c3 * p4 + c2) * p4 + c1) * p4 + c0 if p4 != 0 else 0.0
-    if a < 1.0:
-        d1 = (u1 - r1) * a
-        d2 = (u2 - r2) * a
-        d3 = (u3 - r3) * a
-        d4 = (u4 - r4) * a
-        r1 = r1 + st if d1 > st else (r1 - st if d1 < -st else r1 + d1)
-        r2 = r2 + st if d2 > st else (r2 - st if d2 < -st else r2 + d2)
-        r3 = r3 + st if d3 > st else (r3 - st if d3 < -st else r3 + d3)
-        r4 = r4 + st if d4 > st else (r4 - st if d4 < -st else r4 + d4)
-    else:
-        d1 = u1 - r1
-        d2 = u2 - r2
-        d3 = u3 - r3
-        d4 = u4 - r4
-        r1 = r1 + st if d1 > st else (r1 - st if d1 < -st else u1)
-        r2 = r2 + st if d2 > st else (r2 - st if d2 < -st else u2)
-        r3 = r3 + st if d3 > st else (r3 - st if d3 < -st else u3)
-        r4 = r4 + st if d4 > st else (r4 - st if d4 < -st else u4)
-    kf = c.kf
-    w1 = r1 * r1
-    w2 = r2 * r2
-    w3 = r3 * r3
-    w4 = r4 * r4
-    kfd = kf * c.arm
-    tx = kfd * (w3 + w4 - w1 - w2)
-    ty = kfd * (w2 + w3 - w1 - w4)
-    tz = c.km * (w2 + w4 - w1 - w3)
-    thrust = kf * (w1 + w2 + w3 + w4)
-    # ---- Plant.step: ground contact (resting, lift-off, touchdown), crash check
-    if rk4:
-        npx, npy, npz, nvx, nvy, nvz, nqw, nqx, nqy, nqz, nwx, nwy, nwz = _step_rk4(
-            px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, thrust, tx, ty, tz, c.dt, c)
-    else:
-        npx, npy, npz, nvx, nvy, nvz, nqw, nqx, nqy, nqz, nwx, nwy, nwz = _step_euler(
-            px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, thrust, tx, ty, tz, c.dt, c)
-    crash = 0
-    rest = False
-    if pz <= 0.0 and vz <= 0.0 and thrust * (1.0 - 2.0 * (qx * qx + qy * qy)) < c.mg:
-        rest = on_ground == 0   # resting: no integration; clamped once
-    else:
-        px = npx
-        py = npy
-        pz = npz
-        vx = nvx
-        vy = nvy
-        vz = nvz
-        qw = nqw
-        qx = nqx
-        qy = nqy
-        qz = nqz
-        wx = nwx
-        wy = nwy
-        wz = nwz
-        if pz < 0.0:  # touchdown
-            if 1.0 - 2.0 * (qx * qx + qy * qy) < 0.0:
-                pz = 0.0
-                vx = 0.0
-                vy = 0.0
-                vz = 0.0
-                crash = TILT
-            else:
-                rest = True
+    rk4 = c.rk4
+    for ln in range(nv):
+        px = B[PX * LN + ln]
+        py = B[PY * LN + ln]
+        pz = B[PZ * LN + ln]
+        vx = B[VX * LN + ln]
+        vy = B[VY * LN + ln]
+        vz = B[VZ * LN + ln]
+        qw = B[QW * LN + ln]
+        qx = B[QX * LN + ln]
+        qy = B[QY * LN + ln]
+        qz = B[QZ * LN + ln]
+        wx = B[WX * LN + ln]
+        wy = B[WY * LN + ln]
+        wz = B[WZ * LN + ln]
+        r1 = B[R1 * LN + ln]
+        r2 = B[R2 * LN + ln]
+        r3 = B[R3 * LN + ln]
+        r4 = B[R4 * LN + ln]
+        on_ground = BI[ON_GROUND * LN + ln]
+        p1 = BI[_M0 * LN + ln]
+        p2 = BI[(_M0 + 1) * LN + ln]
+        p3 = BI[(_M0 + 2) * LN + ln]
+        p4 = BI[(_M0 + 3) * LN + ln]
+        # ---- MotorModel.update
+        c3 = c.c3
+        c2 = c.c2
+        c1 = c.c1
+        c0 = c.c0
+        a = c.alpha
+        st = c.max_step
+        u1 = ((c3 * p1 + c2) * p1 + c1) * p1 + c0 if p1 != 0 else 0.0
+        u2 = ((c3 * p2 + c2) * p2 + c1) * p2 + c0 if p2 != 0 else 0.0
+        u3 = ((c3 * p3 + c2) * p3 + c1) * p3 + c0 if p3 != 0 else 0.0
+        u4 = ((c3 * p4 + c2) * p4 + c1) * p4 + c0 if p4 != 0 else 0.0
+        if a < 1.0:
+            d1 = (u1 - r1) * a
+            d2 = (u2 - r2) * a
+            d3 = (u3 - r3) * a
+            d4 = (u4 - r4) * a
+            r1 = r1 + st if d1 > st else (r1 - st if d1 < -st else r1 + d1)
+            r2 = r2 + st if d2 > st else (r2 - st if d2 < -st else r2 + d2)
+            r3 = r3 + st if d3 > st else (r3 - st if d3 < -st else r3 + d3)
+            r4 = r4 + st if d4 > st else (r4 - st if d4 < -st else r4 + d4)
         else:
-            on_ground = 0
-            crash = _check_crash(px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, c)
-    B[PX * LN + ln] = px
-    B[PY * LN + ln] = py
-    B[PZ * LN + ln] = pz
-    B[VX * LN + ln] = vx
-    B[VY * LN + ln] = vy
-    B[VZ * LN + ln] = vz
-    B[QW * LN + ln] = qw
-    B[QX * LN + ln] = qx
-    B[QY * LN + ln] = qy
-    B[QZ * LN + ln] = qz
-    B[WX * LN + ln] = wx
-    B[WY * LN + ln] = wy
-    B[WZ * LN + ln] = wz
-    B[R1 * LN + ln] = r1
-    B[R2 * LN + ln] = r2
-    B[R3 * LN + ln] = r3
-    B[R4 * LN + ln] = r4
-    BI[ON_GROUND * LN + ln] = on_ground
-    BI[_RESTF * LN + ln] = 1 if rest else 0
-    BI[_CRASHV * LN + ln] = crash
+            d1 = u1 - r1
+            d2 = u2 - r2
+            d3 = u3 - r3
+            d4 = u4 - r4
+            r1 = r1 + st if d1 > st else (r1 - st if d1 < -st else u1)
+            r2 = r2 + st if d2 > st else (r2 - st if d2 < -st else u2)
+            r3 = r3 + st if d3 > st else (r3 - st if d3 < -st else u3)
+            r4 = r4 + st if d4 > st else (r4 - st if d4 < -st else u4)
+        kf = c.kf
+        w1 = r1 * r1
+        w2 = r2 * r2
+        w3 = r3 * r3
+        w4 = r4 * r4
+        kfd = kf * c.arm
+        tx = kfd * (w3 + w4 - w1 - w2)
+        ty = kfd * (w2 + w3 - w1 - w4)
+        tz = c.km * (w2 + w4 - w1 - w3)
+        thrust = kf * (w1 + w2 + w3 + w4)
+        # ---- Plant.step: ground contact (resting, lift-off, touchdown), crash check
+        if rk4:
+            npx, npy, npz, nvx, nvy, nvz, nqw, nqx, nqy, nqz, nwx, nwy, nwz = _step_rk4(
+                px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, thrust, tx, ty, tz, c.dt, c)
+        else:
+            npx, npy, npz, nvx, nvy, nvz, nqw, nqx, nqy, nqz, nwx, nwy, nwz = _step_euler(
+                px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, thrust, tx, ty, tz, c.dt, c)
+        crash = 0
+        rest = False
+        if pz <= 0.0 and vz <= 0.0 and thrust * (1.0 - 2.0 * (qx * qx + qy * qy)) < c.mg:
+            rest = on_ground == 0   # resting: no integration; clamped once
+        else:
+            px = npx
+            py = npy
+            pz = npz
+            vx = nvx
+            vy = nvy
+            vz = nvz
+            qw = nqw
+            qx = nqx
+            qy = nqy
+            qz = nqz
+            wx = nwx
+            wy = nwy
+            wz = nwz
+            if pz < 0.0:  # touchdown
+                if 1.0 - 2.0 * (qx * qx + qy * qy) < 0.0:
+                    pz = 0.0
+                    vx = 0.0
+                    vy = 0.0
+                    vz = 0.0
+                    crash = TILT
+                else:
+                    rest = True
+            else:
+                on_ground = 0
+                crash = _check_crash(px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, c)
+        B[PX * LN + ln] = px
+        B[PY * LN + ln] = py
+        B[PZ * LN + ln] = pz
+        B[VX * LN + ln] = vx
+        B[VY * LN + ln] = vy
+        B[VZ * LN + ln] = vz
+        B[QW * LN + ln] = qw
+        B[QX * LN + ln] = qx
+        B[QY * LN + ln] = qy
+        B[QZ * LN + ln] = qz
+        B[WX * LN + ln] = wx
+        B[WY * LN + ln] = wy
+        B[WZ * LN + ln] = wz
+        B[R1 * LN + ln] = r1
+        B[R2 * LN + ln] = r2
+        B[R3 * LN + ln] = r3
+        B[R4 * LN + ln] = r4
+        BI[ON_GROUND * LN + ln] = on_ground
+        BI[_RESTF * LN + ln] = 1 if rest else 0
+        BI[_CRASHV * LN + ln] = crash
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -1341,12 +1343,7 @@ def _fly_lanes(
             alive[ln] = False
             n_alive -= 1
         # ---- the plant step, then the rest of a lane coming to rest; crashed?
-        if c.rk4:
-            for ln in range(nv):
-                _plant_lane(B, BI, ln, True, c)
-        else:
-            for ln in range(nv):
-                _plant_lane(B, BI, ln, False, c)
+        _lanes_plant(B, BI, nv, c)
         for ln in range(nl):
             if not alive[ln]:
                 continue
