@@ -106,8 +106,8 @@ def run_batch(cfg: RunConfig, plan: FlightPlan, params: Sequence[Mapping[str, fl
     check_seeds(seeds)
     seeds = [int(s) for s in seeds]
     params = [dict(p) for p in params]
-    for p in params:  # validate here, so that a bad name is a ConfigError, not a worker crash
-        flight_params(cfg, plan, p)
+    # validate here, so that a bad name is a ConfigError, not a worker crash
+    trees = [flight_params(cfg, plan, p) for p in params]
     if not seeds:
         return []
     if engine in ("auto", "compiled"):
@@ -116,7 +116,8 @@ def run_batch(cfg: RunConfig, plan: FlightPlan, params: Sequence[Mapping[str, fl
             from .compiled import CompiledEngine
 
             threads = None if workers is None else max(1, int(workers))
-            return CompiledEngine(cfg, plan, params, seeds, threads=threads).run(progress)
+            return CompiledEngine(cfg, plan, params, seeds, threads=threads,
+                                  trees=trees).run(progress)
         if engine == "compiled":
             raise RuntimeError(f"engine 'compiled' is not available: {why}")
     if engine == "scalar" or (engine == "auto" and len(seeds) < SCALAR_BELOW):

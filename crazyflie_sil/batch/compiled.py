@@ -102,7 +102,8 @@ class CompiledEngine:
 
     def __init__(self, cfg: RunConfig, plan: FlightPlan, params: Sequence[Mapping[str, Any]],
                  seeds: Sequence[int], chunk: int = CHUNK, threads: int | None = None,
-                 mode: str = "threads", noise: str | None = None) -> None:
+                 mode: str = "threads", noise: str | None = None,
+                 trees: Sequence[dict[str, float]] | None = None) -> None:
         if len(params) != len(seeds):
             raise ConfigError("seeds", f"{len(seeds)} seeds for {len(params)} parameter sets")
         if mode not in ("threads", "prange"):
@@ -120,13 +121,15 @@ class CompiledEngine:
         self.threads = default_threads(self.n) if threads is None else max(1, int(threads))
         self.mode = mode
         self.noise = noise
-        full = [flight_params(cfg, plan, p) for p in self.overrides]
+        # ``trees``: the flights' full parameter trees, when the caller has validated them
+        self.full = (list(trees) if trees is not None and len(trees) == self.n
+                     else [flight_params(cfg, plan, p) for p in self.overrides])
         try:  # the scalar controller validates the gyro cutoff: the same error
-            FirmwareController(cfg.firmware_variant, full[0] if full else None,
+            FirmwareController(cfg.firmware_variant, self.full[0] if self.full else None,
                                cfg.gyro_lpf_hz)
         except ValueError as exc:
             raise ConfigError("gyro_lpf_hz", str(exc)) from exc
-        self._setup_firmware(full)
+        self._setup_firmware()
         self._setup_constants()
         self.S, self.IS = K.new_state(self.n)
         self.P = (K.pcg_rows(self.seeds) if noise == "kernel"
@@ -138,56 +141,67 @@ class CompiledEngine:
         self.t_done = np.full((self.n, cols), -1, dtype=np.int64)
         self.entries = np.zeros((self.n, cols), dtype=np.int64)
         self.over = np.zeros((self.n, cols))
+        self._out: list[dict[str, Any] | None] = [None] * self.n
 
     # ------------------------------------------------------------------ set-up
-    def _setup_firmware(self, full: list[dict[str, float]]) -> None:
-        """Gains and limits per flight from the scalar stage objects built from each flight's
-        parameter tree (so derived limits like ``max(zVelMax, 0.5)·1.1`` are the core's),
-        and a check of what the kernel hard-codes (filters, dts, attitude PID set-up)."""
-        variant = self.cfg.firmware_variant
-        n = len(full)
+    def _setup_firmware(self) -> None:
+        """The batch's gain and limit arrays (filled block by block, :meth:`_setup_block`)
+        and what the kernel hard-codes (filters, dts, thrust scale), from flight 0."""
+        n = self.n
         self.G = np.zeros((n, K.N_PIDS, K.N_FIELDS))
         self.L = np.zeros((n, K.N_LIMITS))
         self.idle = np.zeros(n, dtype=np.int64)
-        self.pf: tuple[float, ...] | None = None
-        self.pos_dt = self.att_dt = self.thrust_scale = 0.0
-        seen: dict[tuple[tuple[str, float], ...], int] = {}
-        for j, f in enumerate(full):
-            key = tuple(sorted(f.items()))
-            if key in seen:  # e.g. a tuner's K seeds of one candidate
-                i = seen[key]
-                self.G[j] = self.G[i]
-                self.L[j] = self.L[i]
-                self.idle[j] = self.idle[i]
-                continue
-            seen[key] = j
-            pos = make_position_controller(variant, f)
-            att = AttitudeController(variant, f)
-            pids = (pos.pid_x, pos.pid_y, pos.pid_z, pos.pid_vx, pos.pid_vy, pos.pid_vz,
-                    att.pid_roll, att.pid_pitch, att.pid_yaw, att.pid_roll_rate,
-                    att.pid_pitch_rate, att.pid_yaw_rate)
-            for i, p in enumerate(pids):
-                self.G[j, i] = (p.kp, p.ki, p.kd, p.kff, p.i_limit, p.output_limit)
-            if j == 0:
-                d = pos.pid_x.d_filter
-                self.pf = (d.b0, d.b1, d.b2, d.a1, d.a2)
-                self.pos_dt = pos.pid_x.dt
-                self.att_dt = att.pid_roll.dt
-                self.thrust_scale = pos.thrust_scale
-            for p in pids[:6]:
-                d = p.d_filter
-                if (not p.enable_d_filter or (d.b0, d.b1, d.b2, d.a1, d.a2) != self.pf
-                        or p.dt != self.pos_dt or p.is_yaw_angle):
-                    raise NotImplementedError("compiled batch: position/velocity PIDs differ "
-                                              "from the firmware's set-up")
-            for p in pids[6:]:  # what FirmwareController's inlined PIDs assume
-                if (p.enable_d_filter or p.output_limit != 0.0 or p.i_limit == 0.0
-                        or p.dt != self.att_dt):
-                    raise NotImplementedError("compiled batch: unexpected attitude PID set-up")
-            if pos.thrust_scale != self.thrust_scale:
-                raise NotImplementedError("compiled batch: thrust scales differ")
-            self.L[j] = (pos.thrust_base, pos.thrust_min, pos.roll_limit, pos.pitch_limit)
-            self.idle[j] = int(f["powerDist.idleThrust"])
+        self._rows: dict[tuple[tuple[str, float], ...],
+                         tuple[np.ndarray, tuple[float, ...], int]] = {}
+        f0 = self.full[0] if self.full else flight_params(self.cfg, self.plan, {})
+        pos = make_position_controller(self.cfg.firmware_variant, f0)
+        att = AttitudeController(self.cfg.firmware_variant, f0)
+        d = pos.pid_x.d_filter
+        self.pf: tuple[float, ...] = (d.b0, d.b1, d.b2, d.a1, d.a2)
+        self.pos_dt = pos.pid_x.dt
+        self.att_dt = att.pid_roll.dt
+        self.thrust_scale = pos.thrust_scale
+        self._stage_rows(f0)  # flight 0's checks now, before any flight flies
+
+    def _stage_rows(self, f: dict[str, float]) -> tuple[np.ndarray, tuple[float, ...], int]:
+        """(gains, limits, idle thrust) of one parameter tree, read from the scalar stage
+        objects built from it (so derived limits like ``max(zVelMax, 0.5)·1.1`` are the
+        core's), checking what the kernel hard-codes; cached per tree (e.g. a tuner's K
+        seeds of one candidate)."""
+        key = tuple(sorted(f.items()))
+        hit = self._rows.get(key)
+        if hit is not None:
+            return hit
+        variant = self.cfg.firmware_variant
+        pos = make_position_controller(variant, f)
+        att = AttitudeController(variant, f)
+        pids = (pos.pid_x, pos.pid_y, pos.pid_z, pos.pid_vx, pos.pid_vy, pos.pid_vz,
+                att.pid_roll, att.pid_pitch, att.pid_yaw, att.pid_roll_rate,
+                att.pid_pitch_rate, att.pid_yaw_rate)
+        gains = np.array([(p.kp, p.ki, p.kd, p.kff, p.i_limit, p.output_limit)
+                          for p in pids])
+        for p in pids[:6]:
+            d = p.d_filter
+            if (not p.enable_d_filter or (d.b0, d.b1, d.b2, d.a1, d.a2) != self.pf
+                    or p.dt != self.pos_dt or p.is_yaw_angle):
+                raise NotImplementedError("compiled batch: position/velocity PIDs differ "
+                                          "from the firmware's set-up")
+        for p in pids[6:]:  # what FirmwareController's inlined PIDs assume
+            if (p.enable_d_filter or p.output_limit != 0.0 or p.i_limit == 0.0
+                    or p.dt != self.att_dt):
+                raise NotImplementedError("compiled batch: unexpected attitude PID set-up")
+        if pos.thrust_scale != self.thrust_scale:
+            raise NotImplementedError("compiled batch: thrust scales differ")
+        out = (gains, (pos.thrust_base, pos.thrust_min, pos.roll_limit, pos.pitch_limit),
+               int(f["powerDist.idleThrust"]))
+        self._rows[key] = out
+        return out
+
+    def _setup_block(self, lo: int, hi: int) -> None:
+        """Gains, limits and idle thrust of flights lo … hi−1 (a thread does it for its
+        block: Python work that overlaps the other threads' flying)."""
+        for j in range(lo, hi):
+            self.G[j], self.L[j], self.idle[j] = self._stage_rows(self.full[j])
 
     def _setup_constants(self) -> None:
         """The batch's shared constants, from the core objects' public read-outs."""
@@ -205,7 +219,6 @@ class CompiledEngine:
         c3, c2, c1, c0 = vp.rpm_poly             # MotorModel's coefficients
         inv_ixx, inv_iyy, inv_izz = body.inv_inertia
         jx, jy, jz = body.gyro_coupling
-        assert self.pf is not None
         b0, b1, b2, a1, a2 = self.pf
         self.wp = np.array([w.position for w in plan.waypoints], dtype=float)
         self.wdir = np.ascontiguousarray(waypoint_directions(plan))
@@ -264,7 +277,10 @@ class CompiledEngine:
                     return
                 lo = starts[b]
                 hi = min(lo + BLOCK, n)
+                self._setup_block(lo, hi)
                 self._fly_block(lo, hi, white)
+                for j in range(lo, hi):  # Python again, while the other threads fly
+                    self._out[j] = self._summary(j)
                 with lock:
                     state["finished"] += hi - lo
 
@@ -288,6 +304,7 @@ class CompiledEngine:
 
     def _run_prange(self, progress: ProgressFn | None) -> None:
         n = self.n
+        self._setup_block(0, n)
         rngs = [np.random.Generator(np.random.PCG64(s)) for s in self.seeds]
         nt = self.chunk if self.noise == "numpy" else self.c.max_tick + 1
         white = np.empty((n, self.chunk if self.noise == "numpy" else 1, 12))
@@ -318,7 +335,7 @@ class CompiledEngine:
                 self._run_prange(progress)
             else:
                 self._run_threads(progress)
-        out = [self._summary(j) for j in range(self.n)]
+        out = [r if r is not None else self._summary(j) for j, r in enumerate(self._out)]
         if progress is not None:
             progress(self.n, self.n, max((r["ticks"] for r in out), default=1) - 1)
         return out
