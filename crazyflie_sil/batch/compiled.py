@@ -5,8 +5,9 @@ Why this shape:
 * **Parallelism**: the kernel releases the GIL, so plain threads fly flights on every core
   of *this* process — no worker start-up, no pickling, one JIT cache load. Flights are
   handed out in blocks of :data:`BLOCK` from a shared counter (dynamic, so a block of early
-  crashes does not leave a core idle); a thread flies its block, all lanes in lockstep
-  (:func:`~.kernel.fly_block`), to the end. Measured on 2 cores at N = 1024, this, numba's
+  crashes does not leave a core idle); a thread sets up its block's gains, flies it, all
+  lanes in lockstep (:func:`~.kernel.fly_block`), to the end, and writes its summaries — the
+  Python parts overlap the other threads' flying. Measured on 2 cores at N = 1024, this, numba's
   ``prange`` (``mode="prange"``) and one single-thread engine per worker process
   (:mod:`.pool`) are within noise of each other; threads are the simplest and balance
   load best.
@@ -14,7 +15,7 @@ Why this shape:
   (``SensorNoise`` draws it; value-sequential, so any chunking gives its 2048-row blocks).
   ``noise="numpy"`` draws it with numpy, from Python, ``chunk`` ticks per flight at a time;
   ``noise="kernel"`` (the default) computes the same PCG64 and the same ziggurat inside the
-  kernel — ~70 instead of ~200 ns per flight-tick, the largest cost after the C library's
+  kernel — ~50 ns per flight-tick instead of ~200, the largest cost after the C library's
   trigonometry — and is used only after :func:`kernel_normals_are_numpys` has checked it
   against numpy in this process.
 * **Exactness** rests on the kernel (its docstring) and the C library: at first use
@@ -22,7 +23,7 @@ Why this shape:
   ``run_batch`` picks this engine only when they agree.
 
 The first call in a process loads the kernel from numba's cache (``cache=True``; compiled
-once per machine, ~15-20 s cold); :func:`warm_up` does it up front.
+once per machine, ~30 s cold); :func:`warm_up` does it up front.
 """
 
 from __future__ import annotations
@@ -64,9 +65,9 @@ __all__ = ["BLOCK", "CHUNK", "NOISE_SOURCES", "CompiledEngine", "default_noise",
            "default_threads", "kernel_normals_are_numpys", "kernel_trig_is_exact", "warm_up"]
 
 BLOCK = K.LANES
-"""Flights a thread flies together (the kernel's lanes): enough independent work for the
-CPU to overlap one flight's latency-bound chains with another's, few enough to balance 2-8
-threads over a few hundred flights."""
+"""Flights a thread flies together (the kernel's :data:`~.kernel.LANES`): whole SIMD
+vectors for the kernel's arithmetic, and independent chains for the CPU to overlap in its
+C-library calls, yet few enough to balance 2-8 threads over a few hundred flights."""
 CHUNK = 512
 """``noise="numpy"``: ticks of normals drawn per flight at a time (48 KB)."""
 NOISE_SOURCES = ("kernel", "numpy")

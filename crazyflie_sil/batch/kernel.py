@@ -1,9 +1,10 @@
-"""The compiled batch kernel: ``run_fast``'s loop as numba-compiled scalar code.
+"""The compiled batch kernel: ``run_fast``'s loop as numba-compiled code, flights as SIMD lanes.
 
 Why: the numpy engine (:mod:`.engine`) spends most of its time in numpy's per-call
-overhead (~400 calls per tick, whatever the number of flights); compiled scalar code has
-none, and a flight-tick costs what its arithmetic and its nine C-library calls cost
-(~0.25 µs, more than half of it ``atan2``/``asin``/``sincos``). :mod:`.compiled` drives this
+overhead (~400 calls per tick, whatever the number of flights); compiled code has none,
+and a flight-tick costs what its arithmetic and its nine C-library calls cost (~0.2 µs here
+at a quiet moment: ~45 % ``atan2``/``asin``/``sincos``, ~25 % the 12 normals, the rest
+the vectorised arithmetic of estimator, firmware and plant). :mod:`.compiled` drives this
 module (threads, summaries).
 
 **Exactness.** Each function here is the scalar core's function of the same name written
@@ -44,17 +45,25 @@ stream. With ``inline_noise`` the kernel computes it itself: the 128-bit LCG ste
 numpy at first use (:func:`~.compiled.kernel_normals_are_numpys`). Otherwise the normals
 arrive in ``white``, drawn by numpy in chunks.
 
-**Lanes.** One flight alone is latency-bound (each libm call and PID update waits for
-the one before), so a call flies up to :data:`~.compiled.BLOCK` flights in lockstep and
-every stage of a tick loops over them: the CPU overlaps the independent flights' chains.
+**Lanes.** A call flies up to :data:`LANES` flights in lockstep, every stage of a tick a
+loop over them. Their state is copied into one block array, field-major (field f of lane
+ln at ``f·LANES + ln``; see the comment at :data:`LANES`), so that the loops read and write
+consecutive lanes of a field at offsets known at compile time: LLVM turns the arithmetic
+stages (estimator, PIDs, filters, mixer, motors, integrator, crash checks) into SIMD
+instructions. IEEE 754 rounds vector +, −, ×, ÷ and sqrt as the scalar ones and nothing is
+reassociated or fused, so each lane keeps the core's bits. The C-library calls, the
+commander, the normals and the rare branches stay scalar loops over the live lanes. The
+vector stages run up to the last live lane (rounded up to 4), and a finished flight's lane
+is parked (a drone at rest with zero gains) until the block ends.
 
-**Layout.** Per-flight state lives in rows of a float64 array ``S`` (plant, rotor RPM,
-gyro filter, setpoints, PID states, Gauss–Markov state, max tilt), an int64 array ``IS``
-(controls, flags, commander, end of flight) and a uint64 array ``P`` (PCG64 state), so that
-a flight can stop at the end of a call and go on with the next; the named offsets below
-index them. Gains are ``G[flight, pid, field]``, limits ``L[flight, :]``. Helpers that
-take arrays read what they need at the top and write at the end with only scalar code in
-between: numba reference-counts an array argument whose last use is inside a branch.
+**Layout.** Between calls, per-flight state lives in rows of a float64 array ``S`` (plant,
+rotor RPM, gyro filter, setpoints, PID states, Gauss–Markov state, max tilt), an int64
+array ``IS`` (controls, flags, commander, end of flight) and a uint64 array ``P`` (PCG64
+state), so that a flight can stop at the end of a call and go on with the next; the named
+offsets below index them, in the block arrays too. Gains are ``G[flight, pid, field]``,
+limits ``L[flight, :]``. A lane draws its normals :data:`NZ_TICKS` ticks at a time (its
+generator state in registers), never beyond the call's last tick, so ``P`` is exact
+between calls; after a flight's end its row is ahead of the core's generator (unused).
 """
 
 from __future__ import annotations
