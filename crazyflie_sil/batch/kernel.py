@@ -1405,11 +1405,12 @@ def fly_chunk_parallel(
     over: np.ndarray, wp: np.ndarray, wdir: np.ndarray, hold: np.ndarray, sig: np.ndarray,
     gms: np.ndarray, c: Constants,
 ) -> None:
-    """:func:`fly_chunk` with blocks of 16 lanes spread over numba's threads (``prange``)."""
-    nb = (cols.shape[0] + 15) // 16
+    """:func:`fly_chunk` with blocks of :data:`LANES` spread over numba's threads
+    (``prange``)."""
+    nb = (cols.shape[0] + LN - 1) // LN
     for b in prange(nb):
-        lo = b * 16
-        hi = min(lo + 16, cols.shape[0])
+        lo = b * LN
+        hi = min(lo + LN, cols.shape[0])
         # contiguous copies: the same argument types as fly_chunk's, one compilation
         _fly_lanes(np.ascontiguousarray(cols[lo:hi]), k0, nt,
                    np.ascontiguousarray(white[lo:hi]), P, S, IS, G, L, idle, t_start, t_reached,
