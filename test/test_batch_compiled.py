@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 from crazyflie_sil.batch import compiled_available, run_batch
+from crazyflie_sil.batch import kernel as K
 from crazyflie_sil.batch.compiled import (
     CompiledEngine,
     kernel_normals_are_numpys,
@@ -152,6 +153,27 @@ def test_noise_sources_and_parallel_modes_agree(variant):
     pool = get_pool(2)
     assert pool.run(cfg, plan, params, seeds, engine="compiled") == base
     assert run_batch(cfg, plan, params, seeds, engine="scalar") == base
+
+
+def test_kernel_noise_in_chunks_of_ticks_resumes_exactly():
+    """The kernel's own noise over calls of 37 ticks (not a multiple of its 16-tick normals
+    buffer): state, generator and commander carry over between calls — the same answer
+    as one call per flight, lanes dying in the middle of a call included."""
+    plan = _short("A")
+    cfg = load_config("lab4", "2026.08", 0, EXTRA, plan.gains)
+    params = _flights(plan, "2026.08", 3)[40:52] + [{"pid_rate.roll_kp": -250.0}]
+    seeds = list(range(900, 900 + len(params)))
+    base = CompiledEngine(cfg, plan, params, seeds, threads=1, noise="kernel").run()
+    eng = CompiledEngine(cfg, plan, params, seeds, threads=1, noise="kernel")
+    eng._setup_block(0, eng.n)
+    cols = np.arange(eng.n, dtype=np.int64)
+    white = np.zeros((1, 1, 12))
+    k0 = 0
+    while not eng.IS[:, K.DONE].all():
+        K.fly_chunk(cols, np.int64(k0), 37, white, eng.P, *eng._kernel_args())
+        k0 += 37
+    assert [eng._summary(j) for j in range(eng.n)] == base
+    assert {r["status"] for r in base} >= {"complete", "crashed"}
 
 
 def test_correlated_noise_gyro_filter_off_and_yaw_near_180():
