@@ -47,6 +47,8 @@ from crazyflie_sil.config import load_config  # noqa: E402
 from crazyflie_sil.flight.plan import load_plan  # noqa: E402
 from crazyflie_sil.sim.fast import run_fast  # noqa: E402
 
+TARGET_1024 = 10_000
+"""Drone-seconds per wall second at N = 1024 the tuning issue asks of a 2-core machine."""
 _COMPILE_PROBE = ("import time; t = time.perf_counter(); "
                   "from crazyflie_sil.batch.compiled import warm_up; w = warm_up(); "
                   "print(time.perf_counter() - t, w)")
@@ -169,6 +171,11 @@ def main() -> None:
             single = 0.5 * (single + fast_rate())
             ratios.append(f"{base / single:.0f}x run_fast")
             print(f"  N = {n:5d}  compiled = {', '.join(ratios)}")
+    if ("compiled", 1024) in rates:  # issue 5's target for this 2-core machine
+        r = rates[("compiled", 1024)]
+        print(f"  target >= {TARGET_1024:,} drone-s/s at N = 1024: "
+              f"{'met' if r >= TARGET_1024 else 'NOT met'} ({r:,.0f}; at the moment's "
+              f"machine speed, run_fast {single:.0f} drone-s/s)")
     if args.variants and "compiled" in args.engines:
         from crazyflie_sil.batch.compiled import CompiledEngine
 
