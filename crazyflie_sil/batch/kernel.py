@@ -1028,6 +1028,175 @@ def _rest_lane(B: np.ndarray, BI: np.ndarray, ln: int, c: Constants) -> int:
                         qz, 0.0, 0.0, 0.0, c)
 
 
+# ================================================================ sensors, commander (lanes)
+@njit(cache=True, nogil=True, error_model="numpy")
+def _lanes_measure(B: np.ndarray, nv: int, nl: int, alive: np.ndarray, c: Constants) -> None:
+    """``Sensors.measure`` and ``OnboardController.step``'s conversions for every lane,
+    with this tick's noise in ``B[_W0 …]``: the estimate in firmware units in ``B[_E0 …]``.
+    The C-library calls are scalar loops over the live lanes between vector loops."""
+    deg = c.deg
+    pi = math.pi
+    # quat_to_euler of the truth: its arguments
+    for ln in range(nv):
+        qw = B[QW * LN + ln]
+        qx = B[QX * LN + ln]
+        qy = B[QY * LN + ln]
+        qz = B[QZ * LN + ln]
+        xy2 = qx * qx + qy * qy  # the sweep's max tilt (true attitude)
+        if xy2 > B[XY2MAX * LN + ln]:
+            B[XY2MAX * LN + ln] = xy2
+        sinp = 2.0 * (qw * qy - qz * qx)
+        if sinp > 1.0:
+            sinp = 1.0
+        elif sinp < -1.0:
+            sinp = -1.0
+        B[_TR_Y * LN + ln] = 2.0 * (qw * qx + qy * qz)
+        B[_TR_X * LN + ln] = 1.0 - 2.0 * (qx * qx + qy * qy)
+        B[_TP_S * LN + ln] = sinp
+        B[_TY_Y * LN + ln] = 2.0 * (qw * qz + qx * qy)
+        B[_TY_X * LN + ln] = 1.0 - 2.0 * (qy * qy + qz * qz)
+    # the C library: noisy Euler angles, then euler_to_quat's half-angle sines/cosines
+    for ln in range(nl):
+        if not alive[ln]:
+            continue
+        roll = math.atan2(B[_TR_Y * LN + ln], B[_TR_X * LN + ln]) + B[(_W0 + 6) * LN + ln]
+        pitch = math.asin(B[_TP_S * LN + ln]) + B[(_W0 + 7) * LN + ln]
+        yaw = math.atan2(B[_TY_Y * LN + ln], B[_TY_X * LN + ln]) + B[(_W0 + 8) * LN + ln]
+        if not (-pi < yaw and yaw <= pi):
+            yaw = math.atan2(math.sin(yaw), math.cos(yaw))
+        B[_HCR * LN + ln] = math.cos(0.5 * roll)
+        B[_HSR * LN + ln] = math.sin(0.5 * roll)
+        B[_HCP * LN + ln] = math.cos(0.5 * pitch)
+        B[_HSP * LN + ln] = math.sin(0.5 * pitch)
+        B[_HCY * LN + ln] = math.cos(0.5 * yaw)
+        B[_HSY * LN + ln] = math.sin(0.5 * yaw)
+    # euler_to_quat; the body twist of ground_truth/odom rotated back with the true
+    # attitude (rotate_inverse, then rotate), plus the noise; OnboardController's
+    # conversions (quat_to_euler's arguments, the world velocity, the gyro in deg/s)
+    for ln in range(nv):
+        cr = B[_HCR * LN + ln]
+        sr = B[_HSR * LN + ln]
+        cp = B[_HCP * LN + ln]
+        sp = B[_HSP * LN + ln]
+        cy = B[_HCY * LN + ln]
+        sy = B[_HSY * LN + ln]
+        ew = cr * cp * cy + sr * sp * sy
+        ex = sr * cp * cy - cr * sp * sy
+        ey = cr * sp * cy + sr * cp * sy
+        ez = cr * cp * sy - sr * sp * cy
+        qw = B[QW * LN + ln]
+        qx = B[QX * LN + ln]
+        qy = B[QY * LN + ln]
+        qz = B[QZ * LN + ln]
+        vx = B[VX * LN + ln]
+        vy = B[VY * LN + ln]
+        vz = B[VZ * LN + ln]
+        mx = -qx
+        my = -qy
+        mz = -qz
+        tx = 2.0 * (my * vz - mz * vy)
+        ty = 2.0 * (mz * vx - mx * vz)
+        tz = 2.0 * (mx * vy - my * vx)
+        bx = vx + qw * tx + (my * tz - mz * ty)
+        by = vy + qw * ty + (mz * tx - mx * tz)
+        bz = vz + qw * tz + (mx * ty - my * tx)
+        tx = 2.0 * (qy * bz - qz * by)
+        ty = 2.0 * (qz * bx - qx * bz)
+        tz = 2.0 * (qx * by - qy * bx)
+        vxn = bx + qw * tx + (qy * tz - qz * ty) + B[(_W0 + 3) * LN + ln]
+        vyn = by + qw * ty + (qz * tx - qx * tz) + B[(_W0 + 4) * LN + ln]
+        vzn = bz + qw * tz + (qx * ty - qy * tx) + B[(_W0 + 5) * LN + ln]
+        mx = -ex  # rotate_inverse = rotate with the conjugate
+        my = -ey
+        mz = -ez
+        tx = 2.0 * (my * vzn - mz * vyn)
+        ty = 2.0 * (mz * vxn - mx * vzn)
+        tz = 2.0 * (mx * vyn - my * vxn)
+        lx = vxn + ew * tx + (my * tz - mz * ty)
+        ly = vyn + ew * ty + (mz * tx - mx * tz)
+        lz = vzn + ew * tz + (mx * ty - my * tx)
+        B[_EPX * LN + ln] = B[PX * LN + ln] + B[_W0 * LN + ln]
+        B[_EPY * LN + ln] = B[PY * LN + ln] + B[(_W0 + 1) * LN + ln]
+        B[_EPZ * LN + ln] = B[PZ * LN + ln] + B[(_W0 + 2) * LN + ln]
+        # OnboardController.step: the estimate in the firmware's units
+        sinp = 2.0 * (ew * ey - ez * ex)
+        if sinp > 1.0:
+            sinp = 1.0
+        elif sinp < -1.0:
+            sinp = -1.0
+        B[_ER_Y * LN + ln] = 2.0 * (ew * ex + ey * ez)
+        B[_ER_X * LN + ln] = 1.0 - 2.0 * (ex * ex + ey * ey)
+        B[_EP_S * LN + ln] = sinp
+        B[_EY_Y * LN + ln] = 2.0 * (ew * ez + ex * ey)
+        B[_EY_X * LN + ln] = 1.0 - 2.0 * (ey * ey + ez * ez)
+        tx = 2.0 * (ey * lz - ez * ly)
+        ty = 2.0 * (ez * lx - ex * lz)
+        tz = 2.0 * (ex * ly - ey * lx)
+        B[_VELX * LN + ln] = lx + ew * tx + (ey * tz - ez * ty)
+        B[_VELY * LN + ln] = ly + ew * ty + (ez * tx - ex * tz)
+        B[_VELZ * LN + ln] = lz + ew * tz + (ex * ty - ey * tx)
+        B[_GYX * LN + ln] = (B[WX * LN + ln] + B[(_W0 + 9) * LN + ln]) * deg
+        B[_GYY * LN + ln] = (B[WY * LN + ln] + B[(_W0 + 10) * LN + ln]) * deg
+        B[_GYZ * LN + ln] = (B[WZ * LN + ln] + B[(_W0 + 11) * LN + ln]) * deg
+    for ln in range(nl):  # the C library again: the estimate's Euler angles
+        if not alive[ln]:
+            continue
+        B[_ATT_R * LN + ln] = math.atan2(B[_ER_Y * LN + ln], B[_ER_X * LN + ln]) * deg
+        B[_ATT_P * LN + ln] = -math.asin(B[_EP_S * LN + ln]) * deg
+        B[_ATT_Y * LN + ln] = math.atan2(B[_EY_Y * LN + ln], B[_EY_X * LN + ln]) * deg
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _commander(B: np.ndarray, BI: np.ndarray, nl: int, alive: np.ndarray, k: int,
+               cols: np.ndarray, wp: np.ndarray, wdir: np.ndarray, hold: np.ndarray,
+               t_start: np.ndarray, t_reached: np.ndarray, t_done: np.ndarray,
+               entries: np.ndarray, over: np.ndarray, c: Constants) -> None:
+    """``Commander.update`` on a position tick for every live lane (+ the sweep's
+    overshoot, from the truth), writing the flights' waypoint times."""
+    nw = wp.shape[0]
+    k_first = c.k_first
+    for ln in range(nl):
+        if not alive[ln]:
+            continue
+        j = cols[ln]
+        idx = BI[INDEX * LN + ln]
+        if k > k_first and BI[STATUS * LN + ln] == FLYING:
+            proj = ((B[PX * LN + ln] - wp[idx, 0]) * wdir[idx, 0]
+                    + (B[PY * LN + ln] - wp[idx, 1]) * wdir[idx, 1])
+            proj += (B[PZ * LN + ln] - wp[idx, 2]) * wdir[idx, 2]
+            if proj > over[j, idx]:
+                over[j, idx] = proj
+        # Commander.update
+        if BI[STATUS * LN + ln] == WAITING:
+            BI[STATUS * LN + ln] = FLYING
+            BI[T_FIRST * LN + ln] = k
+            t_start[j, 0] = k
+        while True:
+            idx = BI[INDEX * LN + ln]
+            dx = B[_EPX * LN + ln] - wp[idx, 0]
+            dy = B[_EPY * LN + ln] - wp[idx, 1]
+            dz = B[_EPZ * LN + ln] - wp[idx, 2]
+            if not dx * dx + dy * dy + dz * dz <= c.tol2:
+                BI[HOLD_START * LN + ln] = -1
+                break
+            if BI[HOLD_START * LN + ln] == -1:
+                BI[HOLD_START * LN + ln] = k
+                entries[j, idx] += 1
+                if t_reached[j, idx] == -1:
+                    t_reached[j, idx] = k
+            if k - BI[HOLD_START * LN + ln] < hold[idx]:
+                break
+            t_done[j, idx] = k
+            BI[HOLD_START * LN + ln] = -1
+            idx += 1
+            BI[INDEX * LN + ln] = idx
+            if idx >= nw:
+                BI[STATUS * LN + ln] = COMPLETE
+                BI[K_END * LN + ln] = k
+                break
+            t_start[j, idx] = k
+
+
 # ================================================================ flights in lockstep
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _lanes_in_use(alive: np.ndarray, nl: int) -> int:
@@ -1077,8 +1246,6 @@ def _fly_lanes(
             n_alive += 1
     nw = wp.shape[0]
     new = c.new
-    deg = c.deg
-    pi = math.pi
     k_first = c.k_first
     a_gm = c.gm_a
     for r in range(nt):
@@ -1123,156 +1290,12 @@ def _fly_lanes(
                 si = sig[i]
                 for ln in range(nv):
                     B[(_W0 + i) * LN + ln] = B[(_W0 + i) * LN + ln] * si
-        # ---- Sensors.measure (quat_to_euler of the truth: its arguments)
-        for ln in range(nv):
-            qw = B[QW * LN + ln]
-            qx = B[QX * LN + ln]
-            qy = B[QY * LN + ln]
-            qz = B[QZ * LN + ln]
-            xy2 = qx * qx + qy * qy  # the sweep's max tilt (true attitude)
-            if xy2 > B[XY2MAX * LN + ln]:
-                B[XY2MAX * LN + ln] = xy2
-            sinp = 2.0 * (qw * qy - qz * qx)
-            if sinp > 1.0:
-                sinp = 1.0
-            elif sinp < -1.0:
-                sinp = -1.0
-            B[_TR_Y * LN + ln] = 2.0 * (qw * qx + qy * qz)
-            B[_TR_X * LN + ln] = 1.0 - 2.0 * (qx * qx + qy * qy)
-            B[_TP_S * LN + ln] = sinp
-            B[_TY_Y * LN + ln] = 2.0 * (qw * qz + qx * qy)
-            B[_TY_X * LN + ln] = 1.0 - 2.0 * (qy * qy + qz * qz)
-        # the C library: noisy Euler angles, then euler_to_quat's half-angle sines/cosines
-        for ln in range(nl):
-            if not alive[ln]:
-                continue
-            roll = math.atan2(B[_TR_Y * LN + ln], B[_TR_X * LN + ln]) + B[(_W0 + 6) * LN + ln]
-            pitch = math.asin(B[_TP_S * LN + ln]) + B[(_W0 + 7) * LN + ln]
-            yaw = math.atan2(B[_TY_Y * LN + ln], B[_TY_X * LN + ln]) + B[(_W0 + 8) * LN + ln]
-            if not (-pi < yaw and yaw <= pi):
-                yaw = math.atan2(math.sin(yaw), math.cos(yaw))
-            B[_HCR * LN + ln] = math.cos(0.5 * roll)
-            B[_HSR * LN + ln] = math.sin(0.5 * roll)
-            B[_HCP * LN + ln] = math.cos(0.5 * pitch)
-            B[_HSP * LN + ln] = math.sin(0.5 * pitch)
-            B[_HCY * LN + ln] = math.cos(0.5 * yaw)
-            B[_HSY * LN + ln] = math.sin(0.5 * yaw)
-        # euler_to_quat; the body twist of ground_truth/odom rotated back with the true
-        # attitude (rotate_inverse, then rotate), plus the noise; OnboardController's
-        # conversions (quat_to_euler's arguments, the world velocity, the gyro in deg/s)
-        for ln in range(nv):
-            cr = B[_HCR * LN + ln]
-            sr = B[_HSR * LN + ln]
-            cp = B[_HCP * LN + ln]
-            sp = B[_HSP * LN + ln]
-            cy = B[_HCY * LN + ln]
-            sy = B[_HSY * LN + ln]
-            ew = cr * cp * cy + sr * sp * sy
-            ex = sr * cp * cy - cr * sp * sy
-            ey = cr * sp * cy + sr * cp * sy
-            ez = cr * cp * sy - sr * sp * cy
-            qw = B[QW * LN + ln]
-            qx = B[QX * LN + ln]
-            qy = B[QY * LN + ln]
-            qz = B[QZ * LN + ln]
-            vx = B[VX * LN + ln]
-            vy = B[VY * LN + ln]
-            vz = B[VZ * LN + ln]
-            mx = -qx
-            my = -qy
-            mz = -qz
-            tx = 2.0 * (my * vz - mz * vy)
-            ty = 2.0 * (mz * vx - mx * vz)
-            tz = 2.0 * (mx * vy - my * vx)
-            bx = vx + qw * tx + (my * tz - mz * ty)
-            by = vy + qw * ty + (mz * tx - mx * tz)
-            bz = vz + qw * tz + (mx * ty - my * tx)
-            tx = 2.0 * (qy * bz - qz * by)
-            ty = 2.0 * (qz * bx - qx * bz)
-            tz = 2.0 * (qx * by - qy * bx)
-            vxn = bx + qw * tx + (qy * tz - qz * ty) + B[(_W0 + 3) * LN + ln]
-            vyn = by + qw * ty + (qz * tx - qx * tz) + B[(_W0 + 4) * LN + ln]
-            vzn = bz + qw * tz + (qx * ty - qy * tx) + B[(_W0 + 5) * LN + ln]
-            mx = -ex  # rotate_inverse = rotate with the conjugate
-            my = -ey
-            mz = -ez
-            tx = 2.0 * (my * vzn - mz * vyn)
-            ty = 2.0 * (mz * vxn - mx * vzn)
-            tz = 2.0 * (mx * vyn - my * vxn)
-            lx = vxn + ew * tx + (my * tz - mz * ty)
-            ly = vyn + ew * ty + (mz * tx - mx * tz)
-            lz = vzn + ew * tz + (mx * ty - my * tx)
-            B[_EPX * LN + ln] = B[PX * LN + ln] + B[_W0 * LN + ln]
-            B[_EPY * LN + ln] = B[PY * LN + ln] + B[(_W0 + 1) * LN + ln]
-            B[_EPZ * LN + ln] = B[PZ * LN + ln] + B[(_W0 + 2) * LN + ln]
-            # OnboardController.step: the estimate in the firmware's units
-            sinp = 2.0 * (ew * ey - ez * ex)
-            if sinp > 1.0:
-                sinp = 1.0
-            elif sinp < -1.0:
-                sinp = -1.0
-            B[_ER_Y * LN + ln] = 2.0 * (ew * ex + ey * ez)
-            B[_ER_X * LN + ln] = 1.0 - 2.0 * (ex * ex + ey * ey)
-            B[_EP_S * LN + ln] = sinp
-            B[_EY_Y * LN + ln] = 2.0 * (ew * ez + ex * ey)
-            B[_EY_X * LN + ln] = 1.0 - 2.0 * (ey * ey + ez * ez)
-            tx = 2.0 * (ey * lz - ez * ly)
-            ty = 2.0 * (ez * lx - ex * lz)
-            tz = 2.0 * (ex * ly - ey * lx)
-            B[_VELX * LN + ln] = lx + ew * tx + (ey * tz - ez * ty)
-            B[_VELY * LN + ln] = ly + ew * ty + (ez * tx - ex * tz)
-            B[_VELZ * LN + ln] = lz + ew * tz + (ex * ty - ey * tx)
-            B[_GYX * LN + ln] = (B[WX * LN + ln] + B[(_W0 + 9) * LN + ln]) * deg
-            B[_GYY * LN + ln] = (B[WY * LN + ln] + B[(_W0 + 10) * LN + ln]) * deg
-            B[_GYZ * LN + ln] = (B[WZ * LN + ln] + B[(_W0 + 11) * LN + ln]) * deg
-        for ln in range(nl):  # the C library again: the estimate's Euler angles
-            if not alive[ln]:
-                continue
-            B[_ATT_R * LN + ln] = math.atan2(B[_ER_Y * LN + ln], B[_ER_X * LN + ln]) * deg
-            B[_ATT_P * LN + ln] = -math.asin(B[_EP_S * LN + ln]) * deg
-            B[_ATT_Y * LN + ln] = math.atan2(B[_EY_Y * LN + ln], B[_EY_X * LN + ln]) * deg
+        # ---- Sensors.measure, OnboardController's conversions
+        _lanes_measure(B, nv, nl, alive, c)
         # ---- run_fast: the commander on position ticks (+ the sweep's overshoot)
         if position_tick:
-            for ln in range(nl):
-                if not alive[ln]:
-                    continue
-                j = cols[ln]
-                idx = BI[INDEX * LN + ln]
-                if k > k_first and BI[STATUS * LN + ln] == FLYING:
-                    proj = ((B[PX * LN + ln] - wp[idx, 0]) * wdir[idx, 0]
-                            + (B[PY * LN + ln] - wp[idx, 1]) * wdir[idx, 1])
-                    proj += (B[PZ * LN + ln] - wp[idx, 2]) * wdir[idx, 2]
-                    if proj > over[j, idx]:
-                        over[j, idx] = proj
-                # Commander.update
-                if BI[STATUS * LN + ln] == WAITING:
-                    BI[STATUS * LN + ln] = FLYING
-                    BI[T_FIRST * LN + ln] = k
-                    t_start[j, 0] = k
-                while True:
-                    idx = BI[INDEX * LN + ln]
-                    dx = B[_EPX * LN + ln] - wp[idx, 0]
-                    dy = B[_EPY * LN + ln] - wp[idx, 1]
-                    dz = B[_EPZ * LN + ln] - wp[idx, 2]
-                    if not dx * dx + dy * dy + dz * dz <= c.tol2:
-                        BI[HOLD_START * LN + ln] = -1
-                        break
-                    if BI[HOLD_START * LN + ln] == -1:
-                        BI[HOLD_START * LN + ln] = k
-                        entries[j, idx] += 1
-                        if t_reached[j, idx] == -1:
-                            t_reached[j, idx] = k
-                    if k - BI[HOLD_START * LN + ln] < hold[idx]:
-                        break
-                    t_done[j, idx] = k
-                    BI[HOLD_START * LN + ln] = -1
-                    idx += 1
-                    BI[INDEX * LN + ln] = idx
-                    if idx >= nw:
-                        BI[STATUS * LN + ln] = COMPLETE
-                        BI[K_END * LN + ln] = k
-                        break
-                    t_start[j, idx] = k
+            _commander(B, BI, nl, alive, k, cols, wp, wdir, hold, t_start, t_reached, t_done,
+                       entries, over, c)
         # ---- FirmwareController.step, tick 2k+1 (not an attitude tick), and the gyro
         # filter of tick 2k+2 (the same raw sample again)
         if c.gyro_on:
