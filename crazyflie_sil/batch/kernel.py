@@ -391,6 +391,15 @@ def _park_lane(B: np.ndarray, BI: np.ndarray, ln: int) -> None:
     BI[T_FIRST * LN + ln] = -1
 
 
+@njit(cache=True, nogil=True, error_model="numpy")
+def _end_lane(B: np.ndarray, BI: np.ndarray, ln: int, S: np.ndarray, IS: np.ndarray,
+              j: int) -> None:
+    """Flight ``j`` (lane ``ln``) has ended: marked done, written back, its lane parked."""
+    BI[DONE * LN + ln] = 1
+    _store_lane(B, BI, ln, S, IS, j)
+    _park_lane(B, BI, ln)
+
+
 # ---------------------------------------------------------------- firmware stages (lanes)
 @njit(cache=True, nogil=True, error_model="numpy")
 def _lanes_pid_pos(B: np.ndarray, nv: int, pid: int, des_f: int, meas_f: int, out_f: int, new: bool,
@@ -1369,9 +1378,7 @@ def _fly_lanes(
                 BI[K_LOOP * LN + ln] = k
             else:
                 continue
-            BI[DONE * LN + ln] = 1
-            _store_lane(B, BI, ln, S, IS, cols[ln])
-            _park_lane(B, BI, ln)
+            _end_lane(B, BI, ln, S, IS, cols[ln])
             alive[ln] = False
             n_alive -= 1
         # ---- the plant step, then the rest of a lane coming to rest; crashed?
@@ -1393,9 +1400,7 @@ def _fly_lanes(
             xy2 = qx * qx + qy * qy  # never measured: count it
             if xy2 > B[XY2MAX * LN + ln]:
                 B[XY2MAX * LN + ln] = xy2
-            BI[DONE * LN + ln] = 1
-            _store_lane(B, BI, ln, S, IS, cols[ln])
-            _park_lane(B, BI, ln)
+            _end_lane(B, BI, ln, S, IS, cols[ln])
             alive[ln] = False
             n_alive -= 1
     for ln in range(nl):
