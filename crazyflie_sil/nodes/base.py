@@ -162,6 +162,8 @@ class SimNode(Node):
         self.enc = wire.encoders(self.base_frame)
         self.run_end: dict[str, Any] | None = None
         self._created = time.monotonic()
+        self._last_input = self._created  # the inputs' watchdog (note_input, input_overdue)
+        self._started = False
         self._timer_clock = Clock(clock_type=ClockType.STEADY_TIME)
 
     @property
@@ -225,6 +227,26 @@ class SimNode(Node):
                 if self._ready_timer is not None:
                     self._ready_timer.cancel()
         return self._gate_open
+
+    # -- the inputs' watchdog ----------------------------------------------------------
+    def note_input(self, announce: bool = True) -> None:
+        """An input of the run arrived: restart the silence clock. The first one starts
+        this node's run (``announce``: and says so, :meth:`announce_running`)."""
+        self._last_input = time.monotonic()
+        if not self._started:
+            self._started = True
+            if announce:
+                self.announce_running()
+
+    def input_overdue(self) -> float | None:
+        """The silence limit (2·``timeout_s`` + 1 s, wall clock) once this node's run has
+        started, is not over, and no input came for that long — a peer upstream is gone;
+        else None."""
+        limit = 2 * getattr(self, "timeout_s", 10.0) + 1.0
+        if (self._started and self.run_end is None
+                and time.monotonic() - self._last_input > limit):
+            return limit
+        return None
 
     def announce_running(self) -> None:
         """Say on ``graph/ready`` that this node is in a run (call on its first tick).

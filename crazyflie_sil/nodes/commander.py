@@ -11,7 +11,6 @@ ends the run (crash, stall, interrupt) it ends the flight with that status. Its 
 """
 
 import sys
-import time
 from typing import Any
 
 from geometry_msgs.msg import PoseStamped
@@ -47,16 +46,13 @@ class CommanderNode(SimNode):
         self.last = -1
         self._pending: tuple[int, bytes] | None = None
         self.result: dict[str, Any] | None = None
-        self._last_input = time.monotonic()
-        self._started = False
         self.steady_timer(HOUSEKEEPING_PERIOD_S * 5, self._housekeeping)
 
     def _on_odom(self, data: bytes) -> None:
         k, rem = divmod(wire.stamp_of(data), self.dt_ns)
         if rem or k <= self.last:
             return
-        self._last_input = time.monotonic()
-        self._started = True
+        self.note_input(announce=False)
         if self.commander.done:
             self.last = k
             return
@@ -103,9 +99,8 @@ class CommanderNode(SimNode):
             k, data = self._pending
             self._pending = None
             self._tick(k, data)
-        limit = 2 * self.timeout_s + 1.0
-        if (self._started and self.run_end is None
-                and time.monotonic() - self._last_input > limit):
+        limit = self.input_overdue()
+        if limit is not None:
             self.fail(f"no {self.odom_topic} after t={self.last * self.dt:.3f} s for "
                       f"{limit:g} s (wall clock): is the plant or the sensors node gone?")
 

@@ -15,7 +15,6 @@ t_k is used, so a scripted or hand-typed setpoint works.
 """
 
 import sys
-import time
 from typing import Any
 
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
@@ -61,8 +60,6 @@ class ControllerNode(SimNode):
         self._est: tuple[int, OdomFields] | None = None
         self._setpoints: dict[int, tuple[float, float, float, float]] = {}
         self.setpoint: tuple[float, float, float, float] | None = None
-        self._last_input = time.monotonic()
-        self._started = False
         self.steady_timer(HOUSEKEEPING_PERIOD_S * 5, self._housekeeping)
 
     def _on_odom(self, data: bytes) -> None:
@@ -125,17 +122,13 @@ class ControllerNode(SimNode):
         self.pub_motors.send(enc.motors(t, pwm))
         self.last = k
         self._est = None
-        self._last_input = time.monotonic()
-        if not self._started:
-            self._started = True
-            self.announce_running()  # a plant started after this one refuses to run
+        self.note_input()  # the first: a plant started after this one refuses to run
 
     def _housekeeping(self) -> None:
         if not self._started and self._est is not None:
             self._try()  # inputs held back by the start gate
-        limit = 2 * self.timeout_s + 1.0
-        if (self._started and self.run_end is None
-                and time.monotonic() - self._last_input > limit):
+        limit = self.input_overdue()
+        if limit is not None:
             k = self.last + 1
             waiting = (self.cmd_topic if self._est is not None and self.with_commander
                        and is_position_tick(k) else self.odom_topic)

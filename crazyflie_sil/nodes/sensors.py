@@ -7,7 +7,6 @@ would shift every later sample — and answers with ``odom`` and ``imu`` of the 
 """
 
 import sys
-import time
 from typing import Any
 
 from nav_msgs.msg import Odometry
@@ -44,8 +43,6 @@ class SensorsNode(SimNode):
         self.gt_topic = self.resolve_topic_name(wire.GT_ODOM)
         self.last = -1  # last tick processed
         self._held: tuple[int, tuple[float, ...], tuple[float, ...]] | None = None
-        self._last_input = time.monotonic()
-        self._started = False
         self.steady_timer(HOUSEKEEPING_PERIOD_S * 5, self._housekeeping)
 
     def _on_odom(self, data: bytes) -> None:
@@ -73,18 +70,15 @@ class SensorsNode(SimNode):
                                         est.angular))
         self.last = k
         self._held = None
-        self._last_input = time.monotonic()
-        if not self._started:
-            self._started = True
-            self.announce_running()  # a plant started after this one refuses to run
+        self.note_input()  # the first: a plant started after this one refuses to run
 
     def _housekeeping(self) -> None:
         if not self._started and self._held is not None:
             self._try()  # inputs held back by the start gate
-        if (self._started and self.run_end is None
-                and time.monotonic() - self._last_input > 2 * self.timeout_s + 1.0):
+        limit = self.input_overdue()
+        if limit is not None:
             self.fail(f"no {self.gt_topic} after t={self.last * self.dt_ns * 1e-9:.3f} s "
-                      f"for {2 * self.timeout_s + 1.0:g} s (wall clock): is the plant gone?")
+                      f"for {limit:g} s (wall clock): is the plant gone?")
 
 
 def main(argv: list[str] | None = None) -> int:
