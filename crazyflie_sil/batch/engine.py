@@ -813,66 +813,51 @@ class BatchEngine:
 
     def _attitude_rate(self, att: np.ndarray, gyro: np.ndarray) -> None:
         """Attitude PIDs (deg → deg/s) then rate PIDs (deg/s → int16) into ``self.ctl``."""
-        dt = self.att_dt
-        new = self.new
-        tmp = self.b_tmp3
-        g = self.g_att
-        spa = self.spa
-        e = np.subtract(spa, att, out=self.b_e)
-        self._wrap(e[2])
-        rr = np.multiply(e, g.kp, out=self.b_rr)
-        der = self.b_der
-        if new:
-            np.subtract(self.att_prev, att, out=der)
-            self._wrap(der[2])
-            np.copyto(self.att_prev, att)
-        else:
-            np.subtract(e, self.att_prev, out=der)
-            np.copyto(self.att_prev, e)
-        if g.has_i:
-            integ = self.att_i
-            np.multiply(e, dt, out=tmp)
-            integ += tmp
-            np.minimum(integ, g.i_lim, out=integ)
-            np.maximum(integ, g.ni_lim, out=integ)
-            np.multiply(integ, g.ki, out=tmp)
-            rr += tmp
-        if g.has_d:
-            der /= dt
-            der *= g.kd
-            rr += der
-        if new and g.has_ff:
-            np.multiply(spa, g.kff, out=tmp)
-            rr += tmp
-        g = self.g_rate
-        e = np.subtract(rr, gyro, out=self.b_e2)
-        v = np.multiply(e, g.kp, out=self.b_v)
-        der = self.b_der2
-        if new:
-            np.subtract(self.rate_prev, gyro, out=der)
-            np.copyto(self.rate_prev, gyro)
-        else:
-            np.subtract(e, self.rate_prev, out=der)
-            np.copyto(self.rate_prev, e)
-        if g.has_i:
-            integ = self.rate_i
-            np.multiply(e, dt, out=tmp)
-            integ += tmp
-            np.minimum(integ, g.i_lim, out=integ)
-            np.maximum(integ, g.ni_lim, out=integ)
-            np.multiply(integ, g.ki, out=tmp)
-            v += tmp
-        if g.has_d:
-            der /= dt
-            der *= g.kd
-            v += der
-        if new and g.has_ff:
-            np.multiply(rr, g.kff, out=tmp)
-            v += tmp
+        rr = self._pids3(self.spa, att, self.att_prev, self.att_i, self.g_att, self.b_e,
+                         self.b_rr, self.b_der, wrap=True)
+        v = self._pids3(rr, gyro, self.rate_prev, self.rate_i, self.g_rate, self.b_e2,
+                        self.b_v, self.b_der2, wrap=False)
         ctl = self.ctl
         np.minimum(v, _INT16, out=ctl)
         np.maximum(ctl, -_INT16, out=ctl)
         np.trunc(ctl, out=ctl)
+
+    def _pids3(self, sp: np.ndarray, meas: np.ndarray, prev: np.ndarray, integ: np.ndarray,
+               g: Any, e: np.ndarray, out: np.ndarray, der: np.ndarray, wrap: bool
+               ) -> np.ndarray:
+        """Three PIDs as ``FirmwareController.step`` inlines them (roll, pitch, yaw rows;
+        no filter, no output limit) → ``out``; ``wrap``: the yaw row's error, and on 2026.08
+        its derivative's difference, wrapped once into ±180 (the attitude PIDs)."""
+        dt = self.att_dt
+        new = self.new
+        tmp = self.b_tmp3
+        np.subtract(sp, meas, out=e)
+        if wrap:
+            self._wrap(e[2])
+        np.multiply(e, g.kp, out=out)
+        if new:
+            np.subtract(prev, meas, out=der)
+            if wrap:
+                self._wrap(der[2])
+            np.copyto(prev, meas)
+        else:
+            np.subtract(e, prev, out=der)
+            np.copyto(prev, e)
+        if g.has_i:
+            np.multiply(e, dt, out=tmp)
+            integ += tmp
+            np.minimum(integ, g.i_lim, out=integ)
+            np.maximum(integ, g.ni_lim, out=integ)
+            np.multiply(integ, g.ki, out=tmp)
+            out += tmp
+        if g.has_d:
+            der /= dt
+            der *= g.kd
+            out += der
+        if new and g.has_ff:
+            np.multiply(sp, g.kff, out=tmp)
+            out += tmp
+        return out
 
     def _reset(self, est_pos: np.ndarray, att: np.ndarray, mask: np.ndarray | None,
                reinit: bool) -> None:
