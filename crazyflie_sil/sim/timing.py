@@ -1,27 +1,96 @@
-"""The mapping between plant ticks and the firmware's 1 kHz tick counter.
+"""The rates of a run in one place: plant ticks and the firmware's 1 kHz tick counter.
 
-The plant and the message graph step at 500 Hz (2 ms, design.md §4). The firmware's
-stabilizer loop runs at 1 kHz with a tick counter starting at 1 (firmware.md §1), so plant
-tick ``k`` (time ``k·dt``) runs firmware ticks ``2k+1`` (power distribution only) and
-``2k+2`` (attitude and rate, and on every 10th firmware tick position and velocity). Both the
-fast path and the nodes use these functions, so they agree on which ticks carry a setpoint.
+The plant and the message graph step at the report's 2 ms (500 Hz, design.md §4) or at 1 ms
+(1 kHz). The firmware's stabilizer loop runs at 1 kHz with a tick counter starting at 1
+(firmware.md §1), so plant tick ``k`` (time ``k·dt``) runs ``n = dt / 1 ms`` firmware ticks,
+``n·k + 1 … n·k + n``: at 2 ms ticks ``2k+1`` (power distribution only) and ``2k+2``
+(attitude and rate), at 1 ms tick ``k+1``. The 100 Hz position/velocity stage runs on the
+firmware ticks divisible by 10; the plant tick that holds one is a *position tick*, where
+the commander publishes a setpoint (k = 4, 9, 14, … at 2 ms; 9, 19, 29, … at 1 ms). Noise is
+drawn once per plant tick. Every path (reference loop, kernel, nodes) asks this module, so
+they agree on which ticks carry a setpoint; any other ``vehicle.dt`` is refused here.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+from crazyflie_sil.errors import ConfigError
+
+FIRMWARE_RATE = 1000
+"""Hz, the firmware's stabilizer loop (firmware.md §1)."""
+POSITION_DIVIDER = 10
+"""Firmware ticks per position/velocity update (100 Hz)."""
+ATTITUDE_DIVIDER = 2
+"""Firmware ticks per attitude/rate update (500 Hz)."""
+PLANT_DTS = {0.002: 2, 0.001: 1}
+"""The plant steps the simulator supports (s) → firmware ticks per plant tick."""
 PLANT_DT = 0.002
-FIRMWARE_TICKS_PER_PLANT_TICK = 2
-POSITION_DIVIDER = 10  # firmware ticks per position/velocity update (100 Hz)
+"""The report's plant tick (the default)."""
 
 
-def firmware_ticks(k: int) -> tuple[int, int]:
+@dataclass(frozen=True)
+class Timing:
+    """The tick mapping of one plant step ``dt`` (one of :data:`PLANT_DTS`)."""
+
+    dt: float = PLANT_DT
+
+    def __post_init__(self) -> None:
+        if self.dt not in PLANT_DTS:
+            raise ConfigError("vehicle.dt", f"must be 0.002 (the report's 2 ms) or 0.001 s, "
+                              f"got {self.dt!r}")
+
+    @property
+    def firmware_per_plant(self) -> int:
+        """Firmware ticks per plant tick (2 at 2 ms, 1 at 1 ms)."""
+        return PLANT_DTS[self.dt]
+
+    @property
+    def dt_ns(self) -> int:
+        return round(self.dt * 1e9)
+
+    def firmware_ticks(self, k: int) -> range:
+        """The firmware ticks run for plant tick ``k``, in order."""
+        n = self.firmware_per_plant
+        return range(n * k + 1, n * k + n + 1)
+
+    def is_position_tick(self, k: int) -> bool:
+        """True when plant tick ``k`` runs the 100 Hz position/velocity stage (its last
+        firmware tick is divisible by 10; the divider is a multiple of every ``n``)."""
+        n = self.firmware_per_plant
+        return (n * k + n) % POSITION_DIVIDER == 0
+
+    @property
+    def position_period(self) -> int:
+        """Plant ticks between two position ticks (5 at 2 ms, 10 at 1 ms)."""
+        return POSITION_DIVIDER // self.firmware_per_plant
+
+    @property
+    def first_position_tick(self) -> int:
+        """The first position tick: the plant tick of the commander's first setpoint."""
+        return self.position_period - 1
+
+    def stamp_ns(self, k: int) -> int:
+        """Simulated time of plant tick ``k`` in integer nanoseconds (exact, no float drift)."""
+        return k * self.dt_ns
+
+
+def timing(dt: float) -> Timing:
+    """The :class:`Timing` of plant step ``dt``; ConfigError naming ``vehicle.dt`` otherwise."""
+    return Timing(float(dt))
+
+
+_DEFAULT = Timing()
+
+
+def firmware_ticks(k: int, dt: float = PLANT_DT) -> range:
     """The firmware ticks run for plant tick ``k``."""
-    return 2 * k + 1, 2 * k + 2
+    return (_DEFAULT if dt == PLANT_DT else timing(dt)).firmware_ticks(k)
 
 
-def is_position_tick(k: int) -> bool:
-    """True when plant tick ``k`` runs the 100 Hz position/velocity stage (k = 4, 9, 14, …)."""
-    return (2 * k + 2) % POSITION_DIVIDER == 0
+def is_position_tick(k: int, dt: float = PLANT_DT) -> bool:
+    """True when plant tick ``k`` runs the 100 Hz position/velocity stage."""
+    return (_DEFAULT if dt == PLANT_DT else timing(dt)).is_position_tick(k)
 
 
 def stamp_ns(k: int, dt: float = PLANT_DT) -> int:
