@@ -50,8 +50,11 @@ from crazyflie_sil.flight.plan import FlightPlan
 from crazyflie_sil.model import Plant
 from crazyflie_sil.sensing.noise import SensorNoise
 
+from crazyflie_sil.model.motors import _RPM_TO_RAD_S as RPM_TO_RAD_S
+from crazyflie_sil.sim.timing import timing
+
 from . import kernel as K
-from .engine import (
+from .summaries import (
     ProgressFn,
     check_seeds,
     crash_reason,
@@ -73,6 +76,7 @@ CHUNK = 512
 NOISE_SOURCES = ("kernel", "numpy")
 
 _STATUS = {K.COMPLETE: "complete", K.CRASHED: "crashed", K.TIMEOUT: "timeout"}
+_NO_T = np.zeros((0, K.N_TEL))  # no telemetry
 _DEG = 180.0 / math.pi       # sim/onboard.py writes it so
 _DEG2RAD = math.pi / 180.0   # firmware/position_controller.py writes it so
 
@@ -235,8 +239,9 @@ class CompiledEngine:
             inv_ixx=inv_ixx, inv_iyy=inv_iyy, inv_izz=inv_izz, jx=jx, jy=jy, jz=jz,
             gravity=body.gravity, mg=plant.weight, bb_xy=vp.bbox_xy, bb_z=vp.bbox_z,
             gm_a=gm_a, tol2=plan.tolerance * plan.tolerance, yaw_sp=plan.yaw_deg,
-            max_tick=int(round(plan.timeout / dt)), k_first=first_position_tick(),
-            deg=_DEG, deg2rad=_DEG2RAD)
+            max_tick=int(round(plan.timeout / dt)), k_first=first_position_tick(dt),
+            deg=_DEG, deg2rad=_DEG2RAD, fw_n=timing(dt).firmware_per_plant,
+            rpm_to_rad=RPM_TO_RAD_S, two=2.0)
 
     # ------------------------------------------------------------------ flying
     def _kernel_args(self) -> tuple[Any, ...]:
@@ -258,7 +263,7 @@ class CompiledEngine:
         while len(cols):
             for i, j in enumerate(cols.tolist()):
                 rngs[j - lo].standard_normal(out=white[i])
-            K.fly_chunk(cols, k0, self.chunk, white, self.P, *args)
+            K.fly_chunk(cols, k0, self.chunk, white, self.P, *args, _NO_T)
             k0 += self.chunk
             cols = cols[done[cols] == 0]
 

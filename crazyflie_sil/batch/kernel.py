@@ -99,7 +99,8 @@ PID_SLOTS = 4
 PREV, INTEG, D1, D2 = range(4)  # PREV: previous error (2021.06) / measurement (2026.08)
 GM = PIDS + 12 * PID_SLOTS                      # 12 Gauss-Markov noise states
 XY2MAX = GM + 12                                # max of qx² + qy² (true attitude)
-N_FLOAT = (XY2MAX + 1 + 7) // 8 * 8             # rows padded to whole 64-byte cache lines:
+RR_SP, PR_SP, YR_SP = XY2MAX + 1, XY2MAX + 2, XY2MAX + 3  # rateDesired (last attitude tick)
+N_FLOAT = (YR_SP + 1 + 7) // 8 * 8              # rows padded to whole 64-byte cache lines:
 # threads fly neighbouring blocks of flights at the same time (no false sharing)
 
 # ---------------------------------------------------------------- int state IS[j, :]
@@ -114,7 +115,8 @@ K_END = 9                                       # commander t_end tick
 K_LOOP = 10                                     # run_fast's k when the loop ended
 CRASH = 11                                      # crash code
 DONE = 12
-N_INT = 16                                      # padded to two cache lines
+M1 = 13                                         # the motor commands m1 … m4 of the last tick
+N_INT = 24                                      # padded to three cache lines
 
 # ---------------------------------------------------------------- gains G[j, pid, field]
 PID_X, PID_Y, PID_Z, PID_VX, PID_VY, PID_VZ = range(6)
@@ -125,10 +127,21 @@ N_PIDS, N_FIELDS = 12, 6
 L_THRUST_BASE, L_THRUST_MIN, L_ROLL_LIMIT, L_PITCH_LIMIT = range(4)
 N_LIMITS = 4
 
-# status codes (as the numpy engine's)
+# status codes
 WAITING, FLYING, COMPLETE, CRASHED, TIMEOUT = 0, 1, 2, 3, 4
 # crash codes (Plant._check_crash order)
 NONFINITE, TILT, BOX_X, BOX_Y, BOX_Z = 1, 2, 3, 4, 5
+
+# ---------------------------------------------------------------- telemetry T[row, :]
+# One row per plant tick of lane 0, when the caller records (``fly --fast``): what the
+# reference loop hands its recording, in its units (sim/fast.py).
+(T_K, T_PX, T_PY, T_PZ, T_LX, T_LY, T_LZ, T_QW, T_QX, T_QY, T_QZ, T_WX, T_WY, T_WZ,
+ T_VWX, T_VWY, T_VWZ, T_RS1, T_RS2, T_RS3, T_RS4, T_RT1, T_RT2, T_RT3, T_RT4,
+ T_EPX, T_EPY, T_EPZ, T_EQW, T_EQX, T_EQY, T_EQZ, T_ELX, T_ELY, T_ELZ, T_EWX, T_EWY, T_EWZ,
+ T_M1, T_M2, T_M3, T_M4, T_ATT_R, T_ATT_P, T_ATT_Y, T_RATE_R, T_RATE_P, T_RATE_Y, T_THRUST,
+ T_POS_TICK, T_SPX, T_SPY, T_SPZ, T_SPYAW, T_VSPX, T_VSPY, T_VSPZ, T_STATUS, T_INDEX
+ ) = range(59)
+N_TEL = 59
 
 _INT16_MAX = 32767
 _INT16_MAX_F = 32767.0
@@ -147,6 +160,7 @@ class Constants(NamedTuple):
     correlated: bool     # Gauss-Markov noise (else white)
     inline_noise: bool   # normals from the PCG64 rows P (else from the ``white`` chunk)
     dt: float            # plant tick
+    fw_n: int            # firmware ticks per plant tick (sim/timing.py)
     pos_dt: float        # position/velocity PID dt
     att_dt: float        # attitude/rate PID dt
     thrust_scale: float
@@ -186,6 +200,9 @@ class Constants(NamedTuple):
     k_first: int
     deg: float           # 180/π (sim/onboard.py)
     deg2rad: float       # π/180 (firmware/position_controller.py)
+    rpm_to_rad: float    # MotorModel's RPM → rad/s (telemetry)
+    two: float           # 2.0 at run time: ``math.pow(r, two)`` is the C library's pow, as
+    #                      ``MotorModel.thrust``'s ``r ** 2`` (a literal 2.0 LLVM makes r·r)
 
 
 # ================================================================ noise: numpy's PCG64 + ziggurat
@@ -329,23 +346,29 @@ _E0 = _L0 + N_LIMITS                            # the estimate in firmware units
 _EPX, _EPY, _EPZ = _E0, _E0 + 1, _E0 + 2        # position estimate
 _ATT_R, _ATT_P, _ATT_Y = _E0 + 3, _E0 + 4, _E0 + 5      # attitude, deg (legacy pitch)
 _VELX, _VELY, _VELZ = _E0 + 6, _E0 + 7, _E0 + 8         # world velocity of the estimate
-_GYX, _GYY, _GYZ = _E0 + 9, _E0 + 10, _E0 + 11          # gyro, deg/s (raw, then filtered)
+_GYX, _GYY, _GYZ = _E0 + 9, _E0 + 10, _E0 + 11          # gyro, deg/s (raw)
 _W0 = _E0 + 12                                  # this tick's 12 normals, then 12 noise values
-_T0 = _W0 + 12                                  # temporaries:
+_GFX, _GFY, _GFZ = _W0 + 12, _W0 + 13, _W0 + 14          # gyro after the driver's low-pass
+_TBX, _TBY, _TBZ = _W0 + 15, _W0 + 16, _W0 + 17          # ground_truth/odom's body twist
+_VWX, _VWY, _VWZ = _W0 + 18, _W0 + 19, _W0 + 20          # the world velocity recovered
+_EQW, _EQX, _EQY, _EQZ = _W0 + 21, _W0 + 22, _W0 + 23, _W0 + 24  # the estimate's quaternion
+_ELX, _ELY, _ELZ = _W0 + 25, _W0 + 26, _W0 + 27          # the estimate's body twist
+_T0 = _W0 + 28                                  # temporaries:
 _TR_Y, _TR_X, _TP_S, _TY_Y, _TY_X = range(_T0, _T0 + 5)        # atan2/asin arguments (truth)
 _HCR, _HSR, _HCP, _HSP, _HCY, _HSY = range(_T0 + 5, _T0 + 11)  # cos/sin of half angles
 _ER_Y, _ER_X, _EP_S, _EY_Y, _EY_X = range(_T0 + 11, _T0 + 16)  # atan2/asin arguments (est.)
 _COSYAW, _SINYAW, _SPX, _SPY, _SPZ = range(_T0 + 16, _T0 + 21)  # position stage inputs
 _DES_X, _MEAS_X, _DES_Y, _MEAS_Y, _MEAS_VX, _MEAS_VY = range(_T0 + 21, _T0 + 27)
 _VX_SP, _VY_SP, _VZ_SP, _UX, _UY, _UVZ = range(_T0 + 27, _T0 + 33)   # PID outputs
-_RR, _PR, _YR, _NGYY, _RRO, _PRO, _YRO = range(_T0 + 33, _T0 + 40)   # attitude, rate PIDs
-N_B = _T0 + 40
+_NGYY, _RRO, _PRO, _YRO = range(_T0 + 33, _T0 + 37)   # rate PID input and outputs
+N_B = _T0 + 37
+_RR, _PR, _YR = RR_SP, PR_SP, YR_SP
 
 _IDLE = N_INT                                   # powerDist.idleThrust
-_M0 = N_INT + 1                                 # motor commands m1 … m4
-_RESTF = N_INT + 5                              # plant: the lane comes to rest this tick
-_CRASHV = N_INT + 6                             # plant: crash code of this tick
-N_BI = N_INT + 7
+_M0 = M1                                        # motor commands m1 … m4
+_RESTF = N_INT + 1                              # plant: the lane comes to rest this tick
+_CRASHV = N_INT + 2                             # plant: crash code of this tick
+N_BI = N_INT + 3
 
 
 # ---------------------------------------------------------------- lanes in and out
@@ -515,28 +538,24 @@ def _lanes_pid_att(B: np.ndarray, nv: int, pid: int, sp_f: int, meas_f: int, out
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _lanes_gyro_lpf(B: np.ndarray, nv: int, i1: int, g_f: int, c: Constants) -> None:
-    """One gyro axis through the driver's low-pass (``lpf2pApply`` with b2 = b0) twice with
-    the same sample — ticks 2k+1 and 2k+2 — for every lane: ``B[g_f]`` = the second output."""
+def _lanes_gyro_lpf(B: np.ndarray, nv: int, i1: int, raw_f: int, out_f: int, c: Constants
+                    ) -> None:
+    """One gyro axis through the driver's low-pass (``Lpf2p.apply`` with b2 = b0), one
+    firmware tick, for every lane: ``B[out_f] = lpf(B[raw_f])``."""
     a1 = c.gf_a1
     a2 = c.gf_a2
     b0 = c.gf_b0
     b1 = c.gf_b1
     for ln in range(nv):
-        g = B[g_f * LN + ln]
+        g = B[raw_f * LN + ln]
         d1 = B[i1 * LN + ln]
         d2 = B[(i1 + 1) * LN + ln]
-        sf = g - a1 * d1 - a2 * d2   # tick 2k+1 (its output is not used)
-        if sf - sf != 0.0:
-            sf = g
-        d2 = d1
-        d1 = sf
-        sf = g - a1 * d1 - a2 * d2   # tick 2k+2
-        if sf - sf != 0.0:
+        sf = g - a1 * d1 - a2 * d2
+        if sf - sf != 0.0:  # not finite → the input sample
             sf = g
         B[(i1 + 1) * LN + ln] = d1
         B[i1 * LN + ln] = sf
-        B[g_f * LN + ln] = b0 * sf + b1 * d1 + b0 * d2
+        B[out_f * LN + ln] = b0 * sf + b1 * d1 + b0 * d2
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -763,10 +782,10 @@ def _lanes_rates_and_mix(B: np.ndarray, BI: np.ndarray, nv: int, c: Constants) -
     _lanes_pid_att(B, nv, PID_PITCH, PITCH_SP, _ATT_P, _PR, new, False, dt)
     _lanes_pid_att(B, nv, PID_YAW, YAW_SP, _ATT_Y, _YR, new, True, dt)
     for ln in range(nv):
-        B[_NGYY * LN + ln] = -B[_GYY * LN + ln]
-    _lanes_pid_att(B, nv, PID_RR, _RR, _GYX, _RRO, new, False, dt)
+        B[_NGYY * LN + ln] = -B[_GFY * LN + ln]
+    _lanes_pid_att(B, nv, PID_RR, _RR, _GFX, _RRO, new, False, dt)
     _lanes_pid_att(B, nv, PID_PR, _PR, _NGYY, _PRO, new, False, dt)
-    _lanes_pid_att(B, nv, PID_YR, _YR, _GYZ, _YRO, new, False, dt)
+    _lanes_pid_att(B, nv, PID_YR, _YR, _GFZ, _YRO, new, False, dt)
     for ln in range(nv):
         c_roll = _saturate_int16(B[_RRO * LN + ln])
         c_pitch = _saturate_int16(B[_PRO * LN + ln])
@@ -1112,9 +1131,22 @@ def _lanes_measure(B: np.ndarray, nv: int, nl: int, alive: np.ndarray, c: Consta
         tx = 2.0 * (qy * bz - qz * by)
         ty = 2.0 * (qz * bx - qx * bz)
         tz = 2.0 * (qx * by - qy * bx)
-        vxn = bx + qw * tx + (qy * tz - qz * ty) + B[(_W0 + 3) * LN + ln]
-        vyn = by + qw * ty + (qz * tx - qx * tz) + B[(_W0 + 4) * LN + ln]
-        vzn = bz + qw * tz + (qx * ty - qy * tx) + B[(_W0 + 5) * LN + ln]
+        wvx = bx + qw * tx + (qy * tz - qz * ty)
+        wvy = by + qw * ty + (qz * tx - qx * tz)
+        wvz = bz + qw * tz + (qx * ty - qy * tx)
+        vxn = wvx + B[(_W0 + 3) * LN + ln]
+        vyn = wvy + B[(_W0 + 4) * LN + ln]
+        vzn = wvz + B[(_W0 + 5) * LN + ln]
+        B[_TBX * LN + ln] = bx
+        B[_TBY * LN + ln] = by
+        B[_TBZ * LN + ln] = bz
+        B[_VWX * LN + ln] = wvx
+        B[_VWY * LN + ln] = wvy
+        B[_VWZ * LN + ln] = wvz
+        B[_EQW * LN + ln] = ew
+        B[_EQX * LN + ln] = ex
+        B[_EQY * LN + ln] = ey
+        B[_EQZ * LN + ln] = ez
         mx = -ex  # rotate_inverse = rotate with the conjugate
         my = -ey
         mz = -ez
@@ -1124,6 +1156,9 @@ def _lanes_measure(B: np.ndarray, nv: int, nl: int, alive: np.ndarray, c: Consta
         lx = vxn + ew * tx + (my * tz - mz * ty)
         ly = vyn + ew * ty + (mz * tx - mx * tz)
         lz = vzn + ew * tz + (mx * ty - my * tx)
+        B[_ELX * LN + ln] = lx
+        B[_ELY * LN + ln] = ly
+        B[_ELZ * LN + ln] = lz
         B[_EPX * LN + ln] = B[PX * LN + ln] + B[_W0 * LN + ln]
         B[_EPY * LN + ln] = B[PY * LN + ln] + B[(_W0 + 1) * LN + ln]
         B[_EPZ * LN + ln] = B[PZ * LN + ln] + B[(_W0 + 2) * LN + ln]
@@ -1206,6 +1241,143 @@ def _commander(B: np.ndarray, BI: np.ndarray, nl: int, alive: np.ndarray, k: int
             t_start[j, idx] = k
 
 
+# ================================================================ one firmware tick (lanes)
+@njit(cache=True, nogil=True, error_model="numpy")
+def _firmware_tick(B: np.ndarray, BI: np.ndarray, nv: int, nl: int, alive: np.ndarray,
+                   tick: int, has_sp: bool, c: Constants) -> None:
+    """``FirmwareController.step`` of firmware tick ``tick`` for every lane, on this plant
+    tick's estimate (``B[_E0 …]``) and setpoint (``has_sp``; on position ticks ``_SPX …``):
+    gyro low-pass, setpoint-mode change, then either the thrust-zero rule alone (odd
+    ticks) or the attitude and rate PIDs, the position stage every 10th tick, and mixing."""
+    new = c.new
+    if c.gyro_on:
+        _lanes_gyro_lpf(B, nv, GX1, _GYX, _GFX, c)
+        _lanes_gyro_lpf(B, nv, GY1, _GYY, _GFY, c)
+        _lanes_gyro_lpf(B, nv, GZ1, _GYZ, _GFZ, c)
+    else:
+        for ln in range(nv):
+            B[_GFX * LN + ln] = B[_GYX * LN + ln]
+            B[_GFY * LN + ln] = B[_GYY * LN + ln]
+            B[_GFZ * LN + ln] = B[_GYZ * LN + ln]
+    if new:
+        for ln in range(nl):
+            if alive[ln] and has_sp != (BI[PREV_MODE * LN + ln] == 1):
+                BI[PREV_MODE * LN + ln] = 1 if has_sp else 0
+                _reinitialize(B, ln, B[_EPX * LN + ln], B[_EPY * LN + ln], B[_EPZ * LN + ln],
+                              B[_ATT_R * LN + ln], B[_ATT_P * LN + ln], B[_ATT_Y * LN + ln])
+    if tick % 2 != 0:
+        # not an attitude tick: thrust, controls and motors are the last tick's, unless
+        # the thrust is 0 (then reset, motors at the mixer's output for thrust 0)
+        for ln in range(nl):
+            if alive[ln] and B[THRUST * LN + ln] == 0.0:
+                _thrust_zero(B, BI, ln, new)
+                m = BI[_IDLE * LN + ln]
+                BI[_M0 * LN + ln] = m
+                BI[(_M0 + 1) * LN + ln] = m
+                BI[(_M0 + 2) * LN + ln] = m
+                BI[(_M0 + 3) * LN + ln] = m
+        return
+    if has_sp:
+        for ln in range(nv):
+            B[YAW_SP * LN + ln] = c.yaw_sp
+    # position and velocity PIDs on every 10th tick (these always have a setpoint: the
+    # commander gives the first one on the first of them)
+    if tick % 10 == 0:
+        _lanes_position(B, nv, c)
+    if not has_sp:  # manual overrides with the null setpoint
+        for ln in range(nv):
+            B[THRUST * LN + ln] = 0.0
+            B[ROLL_SP * LN + ln] = 0.0
+            B[PITCH_SP * LN + ln] = 0.0
+    _lanes_rates_and_mix(B, BI, nv, c)
+    for ln in range(nl):  # the scalar fix-up: thrust 0, or the mixer's float path
+        if not alive[ln]:
+            continue
+        thrust = B[THRUST * LN + ln]
+        if thrust == 0.0:
+            _thrust_zero(B, BI, ln, new)
+            m = BI[_IDLE * LN + ln]   # the mixer's output for thrust 0
+            BI[_M0 * LN + ln] = m
+            BI[(_M0 + 1) * LN + ln] = m
+            BI[(_M0 + 2) * LN + ln] = m
+            BI[(_M0 + 3) * LN + ln] = m
+        elif not (0.0 <= thrust < _THRUST_FAST):
+            m1, m2, m3, m4 = _mix(new, thrust, BI[C_ROLL * LN + ln],
+                                  BI[C_PITCH * LN + ln], BI[C_YAW * LN + ln],
+                                  BI[_IDLE * LN + ln])
+            BI[_M0 * LN + ln] = m1
+            BI[(_M0 + 1) * LN + ln] = m2
+            BI[(_M0 + 2) * LN + ln] = m3
+            BI[(_M0 + 3) * LN + ln] = m4
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _record(B: np.ndarray, BI: np.ndarray, T: np.ndarray, row: int, k: int,
+            position_tick: bool, c: Constants) -> None:
+    """Lane 0's values of plant tick ``k`` into telemetry row ``row``: what the reference
+    loop records, with the reference's operations for what it derives (rotor speed and
+    thrust as ``MotorModel``'s read-outs, the estimate's angular rate, the 2026.08 velocity
+    setpoint rotated back to the world frame as ``PositionController2026`` reports it)."""
+    ln = 0
+    T[row, T_K] = k
+    for i in range(3):
+        T[row, T_PX + i] = B[(PX + i) * LN + ln]
+    T[row, T_LX] = B[_TBX * LN + ln]
+    T[row, T_LY] = B[_TBY * LN + ln]
+    T[row, T_LZ] = B[_TBZ * LN + ln]
+    for i in range(4):
+        T[row, T_QW + i] = B[(QW + i) * LN + ln]
+    for i in range(3):
+        T[row, T_WX + i] = B[(WX + i) * LN + ln]
+        T[row, T_VWX + i] = B[(_VWX + i) * LN + ln]
+    kr = c.rpm_to_rad
+    kf = c.kf
+    for i in range(4):
+        r = B[(R1 + i) * LN + ln]
+        T[row, T_RS1 + i] = r * kr
+        T[row, T_RT1 + i] = kf * math.pow(r, c.two)
+    T[row, T_EPX] = B[_EPX * LN + ln]
+    T[row, T_EPY] = B[_EPY * LN + ln]
+    T[row, T_EPZ] = B[_EPZ * LN + ln]
+    for i in range(4):
+        T[row, T_EQW + i] = B[(_EQW + i) * LN + ln]
+    for i in range(3):
+        T[row, T_ELX + i] = B[(_ELX + i) * LN + ln]
+        T[row, T_EWX + i] = B[(WX + i) * LN + ln] + B[(_W0 + 9 + i) * LN + ln]
+    for i in range(4):
+        T[row, T_M1 + i] = BI[(_M0 + i) * LN + ln]
+    T[row, T_ATT_R] = B[ROLL_SP * LN + ln]
+    T[row, T_ATT_P] = B[PITCH_SP * LN + ln]
+    T[row, T_ATT_Y] = B[YAW_SP * LN + ln]
+    T[row, T_RATE_R] = B[_RR * LN + ln]
+    T[row, T_RATE_P] = B[_PR * LN + ln]
+    T[row, T_RATE_Y] = B[_YR * LN + ln]
+    T[row, T_THRUST] = B[THRUST * LN + ln]
+    T[row, T_STATUS] = BI[STATUS * LN + ln]
+    T[row, T_INDEX] = BI[INDEX * LN + ln]
+    if position_tick:
+        T[row, T_POS_TICK] = 1.0
+        T[row, T_SPX] = B[_SPX * LN + ln]
+        T[row, T_SPY] = B[_SPY * LN + ln]
+        T[row, T_SPZ] = B[_SPZ * LN + ln]
+        T[row, T_SPYAW] = c.yaw_sp
+        vx = B[_VX_SP * LN + ln]
+        vy = B[_VY_SP * LN + ln]
+        if c.new:
+            cosyaw = B[_COSYAW * LN + ln]
+            sinyaw = B[_SINYAW * LN + ln]
+            T[row, T_VSPX] = vx * cosyaw - vy * sinyaw
+            T[row, T_VSPY] = vx * sinyaw + vy * cosyaw
+        else:
+            T[row, T_VSPX] = vx
+            T[row, T_VSPY] = vy
+        T[row, T_VSPZ] = B[_VZ_SP * LN + ln]
+    else:
+        T[row, T_POS_TICK] = 0.0
+        for i in range(7):
+            T[row, T_SPX + i] = 0.0
+
+
 # ================================================================ flights in lockstep
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _lanes_in_use(alive: np.ndarray, nl: int) -> int:
@@ -1224,11 +1396,13 @@ def _fly_lanes(
     IS: np.ndarray, G: np.ndarray, L: np.ndarray, idle: np.ndarray,
     t_start: np.ndarray, t_reached: np.ndarray, t_done: np.ndarray, entries: np.ndarray,
     over: np.ndarray, wp: np.ndarray, wdir: np.ndarray, hold: np.ndarray, sig: np.ndarray,
-    gms: np.ndarray, c: Constants,
+    gms: np.ndarray, c: Constants, T: np.ndarray,
 ) -> None:
     """Flights ``cols`` (at most :data:`LANES`; ``white[ln]``: the normals of ``cols[ln]``)
     from tick ``k0`` for at most ``nt`` ticks, each until it ends (then ``IS[j, DONE]`` =
-    1): ``run_fast``'s loop, all lanes at the same tick (see the block's comment above)."""
+    1): ``run_fast``'s loop, all lanes at the same tick (see the block's comment above).
+    With ``T`` of ``nt`` rows (else 0 rows), lane 0's telemetry of tick ``k0 + r`` goes to
+    row ``r`` (:func:`_record`)."""
     nl = cols.shape[0]
     if nl > LN:
         raise ValueError("_fly_lanes: more flights than LANES")
@@ -1257,12 +1431,14 @@ def _fly_lanes(
     new = c.new
     k_first = c.k_first
     a_gm = c.gm_a
+    fw_n = c.fw_n
+    record = T.shape[0] > 0
     for r in range(nt):
         if n_alive == 0:
             break
         nv = _lanes_in_use(alive, nl)
         k = k0 + r
-        position_tick = (2 * k + 2) % 10 == 0
+        position_tick = (fw_n * k + fw_n) % 10 == 0
         has_sp = k >= k_first  # run_fast: no setpoint before the first position tick
         # ---- SensorNoise.sample: the next row of 12 normals per lane
         if c.inline_noise:
@@ -1305,28 +1481,8 @@ def _fly_lanes(
         if position_tick:
             _commander(B, BI, nl, alive, k, cols, wp, wdir, hold, t_start, t_reached, t_done,
                        entries, over, c)
-        # ---- FirmwareController.step, tick 2k+1 (not an attitude tick), and the gyro
-        # filter of tick 2k+2 (the same raw sample again)
-        if c.gyro_on:
-            _lanes_gyro_lpf(B, nv, GX1, _GYX, c)
-            _lanes_gyro_lpf(B, nv, GY1, _GYY, c)
-            _lanes_gyro_lpf(B, nv, GZ1, _GYZ, c)
-        for ln in range(nl):
-            if not alive[ln]:
-                continue
-            if new and has_sp != (BI[PREV_MODE * LN + ln] == 1):
-                BI[PREV_MODE * LN + ln] = 1 if has_sp else 0
-                _reinitialize(B, ln, B[_EPX * LN + ln], B[_EPY * LN + ln], B[_EPZ * LN + ln],
-                              B[_ATT_R * LN + ln], B[_ATT_P * LN + ln], B[_ATT_Y * LN + ln])
-            if B[THRUST * LN + ln] == 0.0:
-                _thrust_zero(B, BI, ln, new)
-        # tick 2k+2 (its mode-change test cannot fire: same setpoint as tick 2k+1)
-        if has_sp:
-            for ln in range(nv):
-                B[YAW_SP * LN + ln] = c.yaw_sp
-        # ---- tick 2k+2: position and velocity PIDs when (2k+2) % 10 == 0 (these ticks
-        # always have a setpoint: the commander gives the first one on the first of them)
-        if position_tick:
+        # ---- the plant tick's firmware ticks (sim/timing.py): FirmwareController.step
+        if position_tick:  # the commander's setpoint, the position stage's yaw
             for ln in range(nl):
                 if not alive[ln]:
                     continue
@@ -1339,33 +1495,10 @@ def _fly_lanes(
                 yaw = B[_ATT_Y * LN + ln] * c.deg2rad
                 B[_COSYAW * LN + ln] = math.cos(yaw)
                 B[_SINYAW * LN + ln] = math.sin(yaw)
-            _lanes_position(B, nv, c)
-        # ---- tick 2k+2: attitude and rate PIDs, thrust-zero reset, mixing
-        if not has_sp:  # manual overrides with the null setpoint
-            for ln in range(nv):
-                B[THRUST * LN + ln] = 0.0
-                B[ROLL_SP * LN + ln] = 0.0
-                B[PITCH_SP * LN + ln] = 0.0
-        _lanes_rates_and_mix(B, BI, nv, c)
-        for ln in range(nl):  # the scalar fix-up: thrust 0, or the mixer's float path
-            if not alive[ln]:
-                continue
-            thrust = B[THRUST * LN + ln]
-            if thrust == 0.0:
-                _thrust_zero(B, BI, ln, new)
-                m = BI[_IDLE * LN + ln]   # the mixer's output for thrust 0
-                BI[_M0 * LN + ln] = m
-                BI[(_M0 + 1) * LN + ln] = m
-                BI[(_M0 + 2) * LN + ln] = m
-                BI[(_M0 + 3) * LN + ln] = m
-            elif not (0.0 <= thrust < _THRUST_FAST):
-                m1, m2, m3, m4 = _mix(new, thrust, BI[C_ROLL * LN + ln],
-                                      BI[C_PITCH * LN + ln], BI[C_YAW * LN + ln],
-                                      BI[_IDLE * LN + ln])
-                BI[_M0 * LN + ln] = m1
-                BI[(_M0 + 1) * LN + ln] = m2
-                BI[(_M0 + 2) * LN + ln] = m3
-                BI[(_M0 + 3) * LN + ln] = m4
+        for sub in range(fw_n):
+            _firmware_tick(B, BI, nv, nl, alive, fw_n * k + sub + 1, has_sp, c)
+        if record and alive[0]:
+            _record(B, BI, T, r, k, position_tick, c)
         # ---- run_fast: complete? timeout? (no plant step then)
         for ln in range(nl):
             if not alive[ln]:
@@ -1417,12 +1550,13 @@ def fly_chunk(
     IS: np.ndarray, G: np.ndarray, L: np.ndarray, idle: np.ndarray,
     t_start: np.ndarray, t_reached: np.ndarray, t_done: np.ndarray, entries: np.ndarray,
     over: np.ndarray, wp: np.ndarray, wdir: np.ndarray, hold: np.ndarray, sig: np.ndarray,
-    gms: np.ndarray, c: Constants,
+    gms: np.ndarray, c: Constants, T: np.ndarray,
 ) -> None:
     """Flights ``cols`` (``white[i]`` for ``cols[i]``) over ticks k0 … k0+nt−1, all in
-    lockstep; releases the GIL, so threads can run it on different flights."""
+    lockstep; releases the GIL, so threads can run it on different flights. ``T``: the
+    telemetry rows of ``cols[0]`` (0 rows: none)."""
     _fly_lanes(cols, k0, nt, white, P, S, IS, G, L, idle, t_start, t_reached, t_done,
-               entries, over, wp, wdir, hold, sig, gms, c)
+               entries, over, wp, wdir, hold, sig, gms, c, T)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", parallel=True)
@@ -1436,13 +1570,14 @@ def fly_chunk_parallel(
     """:func:`fly_chunk` with blocks of :data:`LANES` spread over numba's threads
     (``prange``)."""
     nb = (cols.shape[0] + LN - 1) // LN
+    T = np.zeros((0, N_TEL))
     for b in prange(nb):
         lo = b * LN
         hi = min(lo + LN, cols.shape[0])
         # contiguous copies: the same argument types as fly_chunk's, one compilation
         _fly_lanes(np.ascontiguousarray(cols[lo:hi]), k0, nt,
                    np.ascontiguousarray(white[lo:hi]), P, S, IS, G, L, idle, t_start, t_reached,
-                   t_done, entries, over, wp, wdir, hold, sig, gms, c)
+                   t_done, entries, over, wp, wdir, hold, sig, gms, c, T)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -1457,8 +1592,9 @@ def fly_block(
     (``c.inline_noise``): one call, no GIL, no noise buffer."""
     white = np.zeros((1, 1, 12))
     k0 = np.int64(0)  # not the literal 0: the argument types of fly_chunk, one compilation
+    T = np.zeros((0, N_TEL))
     _fly_lanes(cols, k0, c.max_tick + 1, white, P, S, IS, G, L, idle, t_start, t_reached,
-               t_done, entries, over, wp, wdir, hold, sig, gms, c)
+               t_done, entries, over, wp, wdir, hold, sig, gms, c, T)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
