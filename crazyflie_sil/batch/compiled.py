@@ -33,7 +33,7 @@ import math
 import os
 import threading
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor, wait
 from typing import Any
 
@@ -345,6 +345,31 @@ class CompiledEngine:
         if progress is not None:
             progress(self.n, self.n, max((r["ticks"] for r in out), default=1) - 1)
         return out
+
+    def fly_recorded(self, ticks_per_call: int,
+                     sink: Callable[[np.ndarray], None]) -> dict[str, Any]:
+        """Fly flight 0 alone to its end, ``ticks_per_call`` ticks per kernel call, handing
+        each call's telemetry rows (``T[:, K.T_*]``, one per plant tick flown) to ``sink``;
+        return its summary. The single-drone fast path (``fly --fast``)."""
+        self._setup_block(0, 1)
+        T = np.zeros((ticks_per_call, K.N_TEL))
+        cols = np.zeros(1, dtype=np.int64)
+        white = np.zeros((1, ticks_per_call if self.noise == "numpy" else 1, 12))
+        rng = np.random.Generator(np.random.PCG64(self.seeds[0]))
+        args = self._kernel_args()
+        iv = self.IS[0]
+        k0 = 0
+        while not iv[K.DONE]:
+            if self.noise == "numpy":
+                rng.standard_normal(out=white[0])
+            K.fly_chunk(cols, k0, ticks_per_call, white, self.P, *args, T)
+            if iv[K.DONE]:  # the last tick recorded: the loop's end, or the one before a crash
+                last = int(iv[K.K_LOOP]) - (1 if iv[K.STATUS] == K.CRASHED else 0)
+                sink(T[:last - k0 + 1])
+            else:
+                sink(T)
+            k0 += ticks_per_call
+        return self._summary(0)
 
     def _summary(self, j: int) -> dict[str, Any]:
         iv = self.IS[j]

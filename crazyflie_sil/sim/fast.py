@@ -1,29 +1,77 @@
-"""The in-process fast path: plant → sensing → commander → controller, tick by tick.
+"""The in-process fast path: plant → sensing → commander → controller, tick by tick, no DDS.
 
-One plain loop over the same core objects the ROS nodes wrap (design.md §5 order: the plant
-publishes t_k, sensors answer with the estimate of t_k, the commander answers on position
-ticks, the controller answers with motors at t_k, the plant integrates to t_{k+1}). No DDS,
-no serialisation in the loop: every published value is appended to a :class:`TickLog`, which
-encodes and writes whole blocks vectorised (``bag/``), so recording costs little per tick.
+Two engines fly it, with equal streams (tested with ``==``):
+
+* ``"compiled"`` (the default when the kernel is usable, :func:`kernel_usable`): the compiled
+  kernel (``batch/kernel.py``) flies the flight ``FLUSH_TICKS`` ticks per call and hands
+  back each tick's telemetry rows, which :class:`TickLog` encodes as whole blocks;
+* ``"reference"``: one plain loop over the same core objects the ROS nodes wrap
+  (design.md §5 order: the plant publishes t_k, sensors answer with the estimate of t_k, the
+  commander answers on position ticks, the controller answers with motors at t_k, the plant
+  integrates to t_{k+1}) — orchestration of the reference core, for people who change the
+  Python. Every published value is appended to a :class:`TickLog`.
+
+``"auto"`` takes the kernel, or says once why not and flies the reference.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from crazyflie_sil.config import RunConfig
-from crazyflie_sil.flight.commander import COMPLETE, CRASHED, TIMEOUT, Commander
+from crazyflie_sil.flight.commander import (
+    COMPLETE,
+    CRASHED,
+    FLYING,
+    TIMEOUT,
+    WAITING,
+    Commander,
+)
 from crazyflie_sil.flight.plan import FlightPlan
 from crazyflie_sil.model import Plant
 from crazyflie_sil.model.frames import rotate_inverse
 from crazyflie_sil.sensing.estimator import Sensors
 from crazyflie_sil.sim.onboard import OnboardController
-from crazyflie_sil.sim.recording import TickLog
-from crazyflie_sil.sim.timing import is_position_tick
+from crazyflie_sil.sim.recording import FLUSH_TICKS, TickLog
+from crazyflie_sil.sim.timing import timing
+
+ENGINES = ("auto", "compiled", "reference")
+_WARNED: list[str] = []
+
+
+def kernel_usable() -> tuple[bool, str]:
+    """(usable, why not) for the compiled kernel here (numba importable, exactness checks)."""
+    from crazyflie_sil.batch import compiled_available
+
+    return compiled_available()
+
+
+def pick_engine(engine: str) -> str:
+    """``"compiled"`` or ``"reference"`` for ``engine``; ``"auto"`` falls back to the
+    reference core (saying so once per process) when the kernel is not usable here."""
+    if engine not in ENGINES:
+        from crazyflie_sil.errors import ConfigError
+
+        raise ConfigError("--engine", f"must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if engine == "reference":
+        return engine
+    ok, why = kernel_usable()
+    if ok:
+        return "compiled"
+    if engine == "compiled":
+        raise RuntimeError(f"engine 'compiled' is not available: {why}")
+    if not _WARNED:
+        _WARNED.append(why)
+        print(f"crazyflie-sil: the compiled kernel is not usable ({why}); "
+              f"flying the reference core", file=sys.stderr)
+    return "reference"
 
 
 @dataclass
@@ -57,15 +105,91 @@ class RunResult:
 
 
 def run_fast(cfg: RunConfig, plan: FlightPlan, out: Path | str | None = None,
-             namespace: str = "cf1", record: bool = True) -> RunResult:
-    """Fly ``plan`` with ``cfg`` on the fast path; write a bag to ``out`` if recording."""
+             namespace: str = "cf1", record: bool = True, engine: str = "auto") -> RunResult:
+    """Fly ``plan`` with ``cfg`` on the fast path; write a bag to ``out`` if recording.
+    ``engine``: ``"auto"``, ``"compiled"`` or ``"reference"`` (module docstring)."""
+    log = TickLog(Path(out), cfg, plan, namespace) if (record and out is not None) else None
+    try:
+        if pick_engine(engine) == "compiled":
+            return _run_kernel(cfg, plan, log)
+        return _run_reference(cfg, plan, log)
+    finally:
+        if log is not None and not log.closed:  # interrupted inside the kernel's flight
+            log.close(log.last_tick, {"status": "aborted"})
+
+
+def _result(summary: dict[str, Any], wall: float) -> RunResult:
+    return RunResult(status=summary["status"], flight_time=summary["flight_time"],
+                     waypoints=summary["waypoints"], ticks=summary["ticks"],
+                     sim_time=summary["sim_time"], wall_time=wall, reason=summary["reason"])
+
+
+def _run_kernel(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> RunResult:
+    """The flight on the compiled kernel; its telemetry rows into ``log``."""
+    from crazyflie_sil.batch import kernel as K
+    from crazyflie_sil.batch.compiled import CompiledEngine
+
+    eng = CompiledEngine(cfg, plan, [{}], [cfg.seed], threads=1)
+    tm = timing(cfg.vehicle.dt)
+    n_wp = len(plan.waypoints)
+    names = {K.WAITING: WAITING, K.FLYING: FLYING, K.COMPLETE: COMPLETE,
+             K.CRASHED: CRASHED, K.TIMEOUT: TIMEOUT}
+    text = Commander(plan, cfg.vehicle.dt)  # formats flight_status as the reference does
+    last = [K.WAITING, 0]
+
+    def status_text(code: int, index: int, k: int) -> str:
+        text.status, text.index = names[code], index
+        return text.status_text(k * tm.dt)
+
+    def sink(T: np.ndarray) -> None:
+        assert log is not None
+        pos = T[:, K.T_POS_TICK] != 0.0
+        code = T[:, K.T_STATUS].astype(np.int64)
+        index = T[:, K.T_INDEX].astype(np.int64)
+        cuts = []  # rows after which a flight_status message follows
+        for i in np.flatnonzero(pos).tolist():
+            if code[i] != last[0] or index[i] != last[1]:
+                cuts.append(i)
+                last[0], last[1] = int(code[i]), int(index[i])
+        lo = 0
+        ends = cuts if cuts and cuts[-1] == len(T) - 1 else [*cuts, len(T) - 1]
+        for hi in ends:
+            while lo <= hi:
+                n = min(hi - lo + 1, log.space())
+                block = T[lo:lo + n]
+                p = block[:, K.T_POS_TICK] != 0.0
+                log.append_block(block[:, K.T_K], block[:, K.T_PX:K.T_RATE_Y + 1],
+                                 block[p, K.T_K], block[p, K.T_SPX:K.T_VSPZ + 1])
+                lo += n
+            if hi in cuts:
+                log.status(int(T[hi, K.T_K]), status_text(int(code[hi]), int(index[hi]),
+                                                          int(T[hi, K.T_K])))
+
+    wall0 = time.perf_counter()
+    if log is None:
+        summary = eng.fly_recorded(FLUSH_TICKS, lambda T: None)
+    else:
+        summary = eng.fly_recorded(FLUSH_TICKS, sink)
+    wall = time.perf_counter() - wall0
+    result = _result(summary, wall)
+    if log is not None:
+        k = result.ticks - 1
+        if result.status != COMPLETE:
+            code = {CRASHED: K.CRASHED, TIMEOUT: K.TIMEOUT}[result.status]
+            log.status(k, status_text(code, int(eng.IS[0, K.INDEX]), k))
+        result.bag = log.close(k, result.to_dict())
+    return result
+
+
+def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> RunResult:
+    """The flight as one loop over the reference core's objects."""
     dt = cfg.vehicle.dt
+    tm = timing(dt)
     plant = Plant(cfg.vehicle)
     plant.reset()
     sensors = Sensors(cfg.sensing, cfg.seed, dt, cfg.vehicle.gravity)
     onboard = OnboardController(cfg.firmware_variant, cfg.firmware_params, cfg.gyro_lpf_hz)
     commander = Commander(plan, dt)
-    log = TickLog(Path(out), cfg, plan, namespace) if (record and out is not None) else None
     max_tick = int(round(plan.timeout / dt))
     fc = onboard.fc
     setpoint = None
@@ -73,6 +197,7 @@ def run_fast(cfg: RunConfig, plan: FlightPlan, out: Path | str | None = None,
     wall0 = time.perf_counter()
     k = 0
     measure, control, integrate = sensors.measure, onboard.step, plant.step  # hot loop
+    is_position_tick = tm.is_position_tick
     try:
         while True:
             pos, quat, omega = plant.position, plant.quaternion, plant.omega

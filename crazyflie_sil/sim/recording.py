@@ -75,6 +75,7 @@ class TickLog:
         self._vw_prev: np.ndarray | None = None  # world velocity of the tick before the block
         self._clear()
         self._closed = False
+        self._last = 0
         self.writer.write(self.ids[self.topics.run_record], 0,
                           cdr.encode_run_record(**run_record_fields(cfg, plan, "start")))
 
@@ -97,6 +98,7 @@ class TickLog:
         values are bit-identical.
         """
         self.k.append(k)
+        self._last = k
         # packed straight into a preallocated buffer: the cheapest way measured (≈1.6 µs for
         # the 47 floats, vs ≈2.7 µs for lists flattened at flush)
         _PACK(self._buf, self._off, *position, *linear, *quaternion, *omega, *velocity_world,
@@ -108,6 +110,32 @@ class TickLog:
             self.pos_rows += (*setpoint, *velocity_sp)
         if len(self.k) >= FLUSH_TICKS:
             self.flush()
+
+    def append_block(self, ks: np.ndarray, rows: np.ndarray, kp: np.ndarray,
+                     pos_rows: np.ndarray) -> None:
+        """Append consecutive ticks at once: ``rows`` (n, 47) in :meth:`tick`'s order,
+        ``pos_rows`` (m, 7) the setpoint and velocity setpoint of position ticks ``kp``.
+        The block must not cross a flush boundary (at most what is left of it)."""
+        n = len(ks)
+        if n == 0:
+            return
+        if len(self.k) + n > FLUSH_TICKS:
+            raise ValueError("append_block: the block crosses a flush boundary")
+        self.k += [int(v) for v in ks]
+        self._last = self.k[-1]
+        view = np.frombuffer(self._buf, np.float64, count=FLUSH_TICKS * _ROW).reshape(-1, _ROW)
+        j = self._off // _ROW_BYTES
+        view[j:j + n] = rows
+        self._off += n * _ROW_BYTES
+        if len(kp):
+            self.kp += [int(v) for v in kp]
+            self.pos_rows += np.asarray(pos_rows, dtype=float).ravel().tolist()
+        if len(self.k) >= FLUSH_TICKS:
+            self.flush()
+
+    def space(self) -> int:
+        """Ticks the buffer takes before its next flush."""
+        return FLUSH_TICKS - len(self.k)
 
     def status(self, k: int, text: str) -> None:
         """flight_status is written as it happens (rare), after the tick's block data."""
@@ -161,6 +189,15 @@ class TickLog:
         w.write_many(self.ids[T.rate_setpoint], t, cdr.encode_vector3_stamped(t, frame, rate))
         w.flush()
         self._clear()
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    @property
+    def last_tick(self) -> int:
+        """The last tick appended (0 before any)."""
+        return self._last
 
     def close(self, k: int, result: dict[str, Any]) -> Path:
         """Write the remaining block, the end-of-run record and close the bag (idempotent)."""
