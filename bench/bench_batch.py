@@ -1,7 +1,7 @@
 """Batch fast-path throughput: simulated drone-seconds per wall second for N flights.
 
     python bench/bench_batch.py [--n 1 64 1024] [--plan A] [--profile lab4] [--firmware V]
-                                [--runs 3] [--engines compiled vector scalar]
+                                [--runs 3] [--engines compiled reference]
                                 [--variants] [--no-compile-time]
 
 Every flight flies the plan with its own gains (the plan's Table 5 gains jittered by
@@ -11,12 +11,12 @@ the compiled kernel are loaded before the first measured run, as the tuner reuse
 the kernel's compile time is measured separately, see below). Engines:
 
 * ``compiled`` — the numba kernel, one thread per core (``run_batch``'s default);
-* ``vector`` — the numpy engine, in worker processes from 64 flights on;
-* ``scalar`` — the core objects flight by flight (only for N ≤ ``--scalar-max``).
+* ``reference`` — the reference core flight by flight (only for N ≤ ``--reference-max``).
 
-``--variants`` adds the compiled engine's alternatives at the largest N: normals drawn by
-numpy instead of the kernel (``noise="numpy"``), numba's ``prange`` instead of threads,
-and one single-thread engine per worker process. The compile time is measured in fresh
+The baseline measured alongside is ``run_fast(engine="reference")``, one drone on the
+reference core. ``--variants`` adds the compiled engine's alternatives at the largest N:
+normals drawn by numpy instead of the kernel (``noise="numpy"``) and numba's ``prange``
+instead of threads. The compile time is measured in fresh
 interpreters with a throw-away ``NUMBA_CACHE_DIR``: cold (compile) and again (load from
 the cache). On a shared machine the wall time depends on what else runs (this one: 2
 cores, timings drift ±40 %), so compare the engines within one run of this script, by
@@ -41,8 +41,7 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
-from crazyflie_sil.batch import auto_workers, run_batch  # noqa: E402
-from crazyflie_sil.batch.pool import get_pool  # noqa: E402
+from crazyflie_sil.batch import run_batch  # noqa: E402
 from crazyflie_sil.config import load_config  # noqa: E402
 from crazyflie_sil.flight.plan import load_plan  # noqa: E402
 from crazyflie_sil.sim.fast import run_fast  # noqa: E402
@@ -96,10 +95,10 @@ def main() -> None:
     ap.add_argument("--profile", default="lab4")
     ap.add_argument("--firmware", default=None)
     ap.add_argument("--runs", type=int, default=3)
-    ap.add_argument("--engines", nargs="+", default=["compiled", "vector", "scalar"],
-                    choices=["compiled", "vector", "scalar"])
-    ap.add_argument("--scalar-max", type=int, default=64,
-                    help="largest N the scalar engine is measured at (default 64)")
+    ap.add_argument("--engines", nargs="+", default=["compiled", "reference"],
+                    choices=["compiled", "reference"])
+    ap.add_argument("--reference-max", type=int, default=8,
+                    help="largest N the reference engine is measured at (default 8)")
     ap.add_argument("--variants", action="store_true",
                     help="also the compiled engine's alternatives at the largest N")
     ap.add_argument("--no-compile-time", action="store_true")
@@ -125,28 +124,23 @@ def main() -> None:
         rs = []
         for _ in range(args.runs):
             t0 = time.perf_counter()
-            r = run_fast(one, plan, None, record=False)
+            r = run_fast(one, plan, None, record=False, engine="reference")
             rs.append(r.sim_time / (time.perf_counter() - t0))
         return statistics.median(rs)
 
     single = fast_rate()
-    print(f"  run_fast (1 drone, scalar core):   {single:8.0f} drone-s/s  (median of "
+    print(f"  run_fast (1 drone, reference core): {single:8.0f} drone-s/s  (median of "
           f"{args.runs}; a quiet moment of this machine gives ~115)")
     rates: dict[tuple[str, int], float] = {}
     for n in args.n:
         params, seeds = _flights(plan, n)
         ref = None
         for eng in args.engines:
-            if eng == "scalar" and n > args.scalar_max:
+            if eng == "reference" and n > args.reference_max:
                 continue
             workers = None
-            note = ""
-            if eng == "vector":
-                workers = auto_workers(n)
-                if workers:
-                    get_pool(workers)   # started outside the measurement
-                note = f"{workers} worker process(es)" if workers else "in this process"
-            elif eng == "compiled":
+            note = "flight by flight"
+            if eng == "compiled":
                 from crazyflie_sil.batch.compiled import default_threads
 
                 note = f"{default_threads(n)} thread(s)"
@@ -156,7 +150,7 @@ def main() -> None:
                     ) -> list[dict[str, Any]]:
                 return run_batch(cfg, plan, params, seeds, workers=workers, engine=eng)
 
-            runs = args.runs if eng != "scalar" or n == 1 else 1
+            runs = args.runs if eng != "reference" or n == 1 else 1
             rate, stats, res = _median_rate(fly, runs)
             if ref is not None and res != ref:
                 raise SystemExit(f"engine {eng} gave different summaries at N = {n}")
@@ -165,7 +159,7 @@ def main() -> None:
             print(f"  N = {n:5d}  {eng:9s} {rate:8.0f} drone-s/s  ({note}; {stats})")
         base = rates.get(("compiled", n))
         if base:
-            ratios = [f"{base / rates[(e, n)]:.1f}x {e}" for e in ("vector", "scalar")
+            ratios = [f"{base / rates[(e, n)]:.1f}x {e}" for e in ("reference",)
                       if (e, n) in rates]
             # the machine's speed drifts; the ratio to run_fast (measured again now) does not
             single = 0.5 * (single + fast_rate())
@@ -181,16 +175,12 @@ def main() -> None:
 
         n = max(args.n)
         params, seeds = _flights(plan, n)
-        pool = get_pool(cpus or 1)
-        pool.run(cfg, plan, params[:2], seeds[:2], engine="compiled")  # workers load it
         variants: dict[str, Callable[[], list[dict[str, Any]]]] = {
             "default": lambda: run_batch(cfg, plan, params, seeds, engine="compiled"),
             "noise='numpy'": lambda: CompiledEngine(cfg, plan, params, seeds,
                                                     noise="numpy").run(),
             "mode='prange'": lambda: CompiledEngine(cfg, plan, params, seeds,
                                                     mode="prange").run(),
-            f"{pool.size} processes": lambda: pool.run(cfg, plan, params, seeds,
-                                                       engine="compiled"),
         }
         # round-robin, so that a drifting machine affects all alike
         samples: dict[str, list[float]] = {name: [] for name in variants}

@@ -75,7 +75,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
     if args.fast:
         from crazyflie_sil.sim.fast import run_fast
 
-        result = run_fast(cfg, plan, bag, record=not args.no_record)
+        result = run_fast(cfg, plan, bag, record=not args.no_record, engine=args.engine)
     else:
         from crazyflie_sil.launch import run_graph
 
@@ -119,7 +119,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_run_args(fly)
     how = fly.add_mutually_exclusive_group()
     how.add_argument("--fast", action="store_true",
-                     help="the in-process fast path (no ROS, same core objects)")
+                     help="the in-process fast path (no ROS): the compiled kernel")
+    fly.add_argument("--engine", default="auto", choices=("auto", "compiled", "reference"),
+                     help="with --fast: the compiled kernel (auto: when usable here) or the "
+                     "pure-Python loop over the reference core")
     how.add_argument("--inprocess", action="store_true",
                      help="the five ROS nodes in this process on one executor "
                      "(default: five processes)")

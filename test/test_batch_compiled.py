@@ -1,12 +1,12 @@
-"""The compiled engine gives, flight for flight, exactly the scalar core's summaries.
+"""The compiled engine gives, flight for flight, exactly the reference core's summaries.
 
 The acceptance test of the compiled batch kernel (``crazyflie_sil/batch/kernel.py``): for
 plan A and plan B, both firmware variants and both integrators (``lab4`` flies Euler,
 ``sysid`` RK4), 64 flights each — jittered gains plus the corner cases (tilt and box crashes,
 time-outs, D terms, feed-forward, idle thrust, thrust-zero resets in flight) — the compiled
-engine's dicts equal the scalar engine's (``run_fast``'s loop on the core objects, with the
+engine's dicts equal the reference engine's (``run_fast``'s loop on the core objects, with the
 same metrics), compared with ``==``; a subset is also compared with ``run_fast`` itself.
-The plans are shortened (fewer waypoints, shorter holds) so that the scalar references stay
+The plans are shortened (fewer waypoints, shorter holds) so that the reference runs stay
 cheap; they still complete, crash and time out. Also: both noise sources, the parallel
 modes, correlated noise, gyro filter off, yaw near ±180°, and the engine's own checks.
 """
@@ -27,7 +27,6 @@ from crazyflie_sil.batch.compiled import (
     kernel_normals_are_numpys,
     kernel_trig_is_exact,
 )
-from crazyflie_sil.batch.pool import get_pool
 from crazyflie_sil.config import load_config
 from crazyflie_sil.flight.plan import FlightPlan, Waypoint, load_plan
 from crazyflie_sil.sim.fast import run_fast
@@ -81,11 +80,11 @@ def _flights(plan: FlightPlan, variant: str, seed: int) -> list[dict[str, float]
     return out + _corner_cases(variant)
 
 
-def _scalar(profile: str, variant: str, name: str, params: list[dict[str, float]],
+def _reference(profile: str, variant: str, name: str, params: list[dict[str, float]],
             seeds: list[int]) -> list[dict]:
     plan = _short(name)
     cfg = load_config(profile, variant, 0, EXTRA, plan.gains)
-    return run_batch(cfg, plan, params, seeds, engine="scalar")
+    return run_batch(cfg, plan, params, seeds, engine="reference")
 
 
 def _run_fast(profile: str, variant: str, name: str, params: dict[str, float], seed: int
@@ -101,14 +100,14 @@ CONFIGS = [(prof, var, name) for name in ("A", "B") for prof in ("lab4", "sysid"
 
 @pytest.fixture(scope="module")
 def references():
-    """Scalar-engine dicts of every configuration's 64 flights (+ run_fast for flights 0,
+    """Reference-core dicts of every configuration's 64 flights (+ run_fast for flights 0,
     24, 48, 49, 56, 63), computed on 2 processes: the single-drone references dominate."""
     jobs = {}
     with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as ex:
         for i, (prof, var, name) in enumerate(CONFIGS):
             params = _flights(_short(name), var, 100 + i)
             seeds = [1000 * i + s for s in range(64)]
-            halves = [ex.submit(_scalar, prof, var, name, params[lo:lo + 32], seeds[lo:lo + 32])
+            halves = [ex.submit(_reference, prof, var, name, params[lo:lo + 32], seeds[lo:lo + 32])
                       for lo in (0, 32)]
             fast = {j: ex.submit(_run_fast, prof, var, name, params[j], seeds[j])
                     for j in (0, 24, 48, 49, 56, 63)}
@@ -124,7 +123,7 @@ def test_the_compiled_engine_is_available_here():
 
 
 @pytest.mark.parametrize(("profile", "variant", "name"), CONFIGS)
-def test_n64_equals_the_scalar_core(references, profile, variant, name):
+def test_n64_equals_the_reference_core(references, profile, variant, name):
     params, seeds, want, fast = references[(profile, variant, name)]
     plan = _short(name)
     cfg = load_config(profile, variant, 0, EXTRA, plan.gains)
@@ -141,7 +140,7 @@ def test_n64_equals_the_scalar_core(references, profile, variant, name):
 
 @pytest.mark.parametrize("variant", ["2021.06", "2026.08"])
 def test_noise_sources_and_parallel_modes_agree(variant):
-    """Kernel vs numpy noise; 1 thread, 2 threads, prange, worker processes: one answer."""
+    """Kernel vs numpy noise; 1 thread, 2 threads, prange; the reference core: one answer."""
     plan = _short("B")
     cfg = load_config("sysid", variant, 0, EXTRA, plan.gains)
     params = _flights(plan, variant, 7)[40:]
@@ -150,9 +149,7 @@ def test_noise_sources_and_parallel_modes_agree(variant):
     for kw in ({"noise": "numpy", "chunk": 97}, {"threads": 2}, {"mode": "prange"},
                {"mode": "prange", "noise": "numpy"}):
         assert CompiledEngine(cfg, plan, params, seeds, **kw).run() == base, kw
-    pool = get_pool(2)
-    assert pool.run(cfg, plan, params, seeds, engine="compiled") == base
-    assert run_batch(cfg, plan, params, seeds, engine="scalar") == base
+    assert run_batch(cfg, plan, params, seeds, engine="reference") == base
 
 
 def test_kernel_noise_in_chunks_of_ticks_resumes_exactly():
@@ -170,7 +167,8 @@ def test_kernel_noise_in_chunks_of_ticks_resumes_exactly():
     white = np.zeros((1, 1, 12))
     k0 = 0
     while not eng.IS[:, K.DONE].all():
-        K.fly_chunk(cols, np.int64(k0), 37, white, eng.P, *eng._kernel_args())
+        K.fly_chunk(cols, np.int64(k0), 37, white, eng.P, *eng._kernel_args(),
+                    np.zeros((0, K.N_TEL)))
         k0 += 37
     assert [eng._summary(j) for j in range(eng.n)] == base
     assert {r["status"] for r in base} >= {"complete", "crashed"}
@@ -185,7 +183,7 @@ def test_correlated_noise_gyro_filter_off_and_yaw_near_180():
             params = _flights(plan, variant, 11)[:3] + [{}]
             for noise in ("kernel", "numpy"):
                 got = CompiledEngine(cfg, plan, params, [1, 2, 3, 4], noise=noise).run()
-                assert got == run_batch(cfg, plan, params, [1, 2, 3, 4], engine="scalar")
+                assert got == run_batch(cfg, plan, params, [1, 2, 3, 4], engine="reference")
 
 
 def test_run_batch_engines_and_progress():
@@ -193,7 +191,7 @@ def test_run_batch_engines_and_progress():
     cfg = load_config("lab4", None, 0, None, plan.gains)
     calls = []
     auto = run_batch(cfg, plan, [{}, {}], [3, 4], progress=lambda *a: calls.append(a))
-    assert auto == run_batch(cfg, plan, [{}, {}], [3, 4], engine="vector", workers=0)
+    assert auto == run_batch(cfg, plan, [{}, {}], [3, 4], engine="reference")
     assert calls and calls[-1][:2] == (2, 2) and calls[-1][2] == max(r["ticks"] for r in auto) - 1
     with pytest.raises(ValueError, match="engine"):
         run_batch(cfg, plan, [{}], [0], engine="numba")

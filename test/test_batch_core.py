@@ -7,13 +7,10 @@ transcendental backend returns :mod:`math`'s values) and the API's input validat
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
-from crazyflie_sil.batch import auto_workers, run_batch
-from crazyflie_sil.batch.trig import backend
+from crazyflie_sil.batch import run_batch
 from crazyflie_sil.config import load_config
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.flight.plan import load_plan
@@ -32,26 +29,6 @@ def test_chunked_normals_equal_sensor_noise_blocks():
     assert np.array_equal(np.vstack(got)[:len(want)], want)
 
 
-def test_trig_backend_is_math_exactly():
-    trig = backend()
-    rng = np.random.Generator(np.random.PCG64(5))
-    y = rng.normal(0.0, 0.3, (2, 3000))
-    x = 1.0 - rng.uniform(0.0, 0.1, (2, 3000))
-    s = np.clip(rng.normal(0.0, 0.2, 3000), -1, 1)
-    a = rng.normal(0.0, 0.5, (3, 1000))
-    out2 = np.empty((3, 3000))
-    trig.atan2(y, x, out2[0::2])
-    assert np.array_equal(out2[0::2], np.vectorize(math.atan2)(y, x))
-    out = np.empty(3000)
-    trig.asin(s, out)
-    assert np.array_equal(out, np.vectorize(math.asin)(s))
-    out3 = np.empty((3, 1000))
-    trig.sin(a, out3)
-    assert np.array_equal(out3, np.vectorize(math.sin)(a))
-    trig.cos(a, out3)
-    assert np.array_equal(out3, np.vectorize(math.cos)(a))
-
-
 def test_bad_inputs_are_config_errors_naming_the_field():
     plan = load_plan("A")
     cfg = load_config("lab4", None, 0, None, plan.gains)
@@ -67,7 +44,3 @@ def test_bad_inputs_are_config_errors_naming_the_field():
         run_batch(cfg, plan, [{"vehicle.mass": 0.03}], [0])
     assert run_batch(cfg, plan, [], []) == []
 
-
-def test_auto_workers_keeps_small_batches_in_process():
-    assert auto_workers(1) == 0 and auto_workers(31) == 0
-    assert auto_workers(64) >= 1

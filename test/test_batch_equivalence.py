@@ -44,13 +44,13 @@ def _gains(plan, n: int, seed: int, spread: float = 0.25) -> list[dict[str, floa
 
 def _reference(profile, variant, plan, params, seed, extra):
     cfg = load_config(profile, variant, seed, {**(extra or {}), **params}, plan.gains)
-    return run_fast(cfg, plan, None, record=False).to_dict()
+    return run_fast(cfg, plan, None, record=False, engine="reference").to_dict()
 
 
 def _assert_equal(profile, variant, plan, params, seeds, workers, extra=None,
                   parallel_reference=False):
     base = load_config(profile, variant, 0, extra, plan.gains)
-    batch = run_batch(base, plan, params, seeds, workers=workers, engine="vector")
+    batch = run_batch(base, plan, params, seeds, workers=workers, engine="compiled")
     assert len(batch) == len(params)
     args = [(profile, variant, plan, p, s, extra) for p, s in zip(params, seeds, strict=True)]
     if parallel_reference:  # the single-drone runs dominate this test's time: use 2 cores
@@ -129,7 +129,7 @@ def test_crash_reason_and_metrics():
     plan = dataclasses.replace(load_plan("A"), timeout=4.0)
     base = load_config("lab4", None, 0, None, plan.gains)
     r = run_batch(base, plan, [{"pid_rate.roll_kp": -250.0}, {}], [0, 0], workers=0,
-                  engine="vector")
+                  engine="compiled")
     assert r[0]["status"] == "crashed" and r[0]["crash_reason"] == r[0]["reason"]
     assert r[0]["reason"] == "tilt past 90 deg" and r[0]["max_tilt_deg"] > 90.0
     assert r[1]["crash_reason"] is None and r[1]["status"] == "timeout"
@@ -142,7 +142,7 @@ def test_scalar_path_gives_the_vector_engines_dicts(variant):
     base = load_config("lab4", variant, 0, {"vehicle.bbox_xy": 1.5}, plan.gains)
     params = [*_gains(plan, 3, 4), {"pid_rate.roll_kp": -250.0}, {"velCtlPid.vxKp": -25.0}]
     seeds = [3, 4, 5, 6, 7]
-    vec = run_batch(base, plan, params, seeds, workers=0, engine="vector")
-    sca = run_batch(base, plan, params, seeds, engine="scalar")
+    vec = run_batch(base, plan, params, seeds, workers=0, engine="compiled")
+    sca = run_batch(base, plan, params, seeds, engine="reference")
     assert sca == vec
     assert {r["status"] for r in sca} >= {"crashed"}

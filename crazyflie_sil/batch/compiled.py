@@ -1,4 +1,5 @@
-"""The compiled batch engine: :mod:`.kernel` over threads, with the summaries of the others.
+"""The compiled kernel's set-up and drivers: :mod:`.kernel` over threads (batch) or for one
+recorded flight (``fly --fast``), summaries as :mod:`.summaries` makes them.
 
 Why this shape:
 
@@ -7,10 +8,9 @@ Why this shape:
   handed out in blocks of :data:`BLOCK` from a shared counter (dynamic, so a block of early
   crashes does not leave a core idle); a thread sets up its block's gains, flies it, all
   lanes in lockstep (:func:`~.kernel.fly_block`), to the end, and writes its summaries — the
-  Python parts overlap the other threads' flying. Measured on 2 cores at N = 1024, this, numba's
-  ``prange`` (``mode="prange"``) and one single-thread engine per worker process
-  (:mod:`.pool`) are within noise of each other; threads are the simplest and balance
-  load best.
+  Python parts overlap the other threads' flying. Measured on 2 cores at N = 1024, this and
+  numba's ``prange`` (``mode="prange"``) are within noise of each other; threads are the
+  simplest and balance load best.
 * **Noise** is each flight's numpy ``Generator(PCG64(seed)).standard_normal`` stream
   (``SensorNoise`` draws it; value-sequential, so any chunking gives its 2048-row blocks).
   ``noise="numpy"`` draws it with numpy, from Python, ``chunk`` ticks per flight at a time;
@@ -48,9 +48,8 @@ from crazyflie_sil.firmware.lpf2p import Lpf2p
 from crazyflie_sil.firmware.position_controller import make_position_controller
 from crazyflie_sil.flight.plan import FlightPlan
 from crazyflie_sil.model import Plant
-from crazyflie_sil.sensing.noise import SensorNoise
-
 from crazyflie_sil.model.motors import _RPM_TO_RAD_S as RPM_TO_RAD_S
+from crazyflie_sil.sensing.noise import SensorNoise
 from crazyflie_sil.sim.timing import timing
 
 from . import kernel as K
@@ -97,7 +96,7 @@ def default_noise() -> str:
 
 class CompiledEngine:
     """N independent flights of one plan, profile and firmware variant on the compiled
-    kernel; same constructor arguments and :meth:`run` result as :class:`.BatchEngine`.
+    kernel; :meth:`run` returns the summaries ``run_batch`` gives.
 
     ``threads``: flights flying at the same time, in blocks of :data:`BLOCK` (None =
     :func:`default_threads`); ``mode``: ``"threads"`` or ``"prange"`` (numba's threads,

@@ -1,13 +1,14 @@
-"""The compiled batch kernel: ``run_fast``'s loop as numba-compiled code, flights as SIMD lanes.
+"""The compiled kernel: ``run_fast``'s loop as numba-compiled code, flights as SIMD lanes.
 
-Why: the numpy engine (:mod:`.engine`) spends most of its time in numpy's per-call
-overhead (~400 calls per tick, whatever the number of flights); compiled code has none,
-and a flight-tick costs what its arithmetic and its nine C-library calls cost (~0.2 µs here
-at a quiet moment: ~45 % ``atan2``/``asin``/``sincos``, ~25 % the 12 normals, the rest
-the vectorised arithmetic of estimator, firmware and plant). :mod:`.compiled` drives this
+The project's second implementation of the per-tick maths (the first, the reference, is the
+readable core the nodes run): it flies ``fly --fast`` (one flight, with its per-tick
+telemetry rows) and the batch (sweeps, tuning). Why compiled: CPython spends ~20 µs per
+tick on the reference's calls; here a flight-tick costs what its arithmetic and its nine
+C-library calls cost (~0.2 µs here at a quiet moment: ~45 % ``atan2``/``asin``/``sincos``,
+~25 % the 12 normals, the rest the vectorised arithmetic of estimator, firmware and plant). :mod:`.compiled` drives this
 module (threads, summaries).
 
-**Exactness.** Each function here is the scalar core's function of the same name written
+**Exactness.** Each function here is the reference core's function of the same name written
 out again operation by operation, in the same order and association, on float64:
 ``SensorNoise.sample`` (numpy's PCG64 and ziggurat, below), ``Sensors.measure``
 (``quat_to_euler``, ``euler_to_quat``, ``rotate_inverse``), ``OnboardController.step``,
@@ -1428,7 +1429,6 @@ def _fly_lanes(
             alive[ln] = True
             n_alive += 1
     nw = wp.shape[0]
-    new = c.new
     k_first = c.k_first
     a_gm = c.gm_a
     fw_n = c.fw_n

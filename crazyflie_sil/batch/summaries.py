@@ -136,3 +136,36 @@ def check_seeds(seeds: Sequence[object]) -> None:
         if isinstance(s, bool) or not isinstance(s, (int, np.integer)) or not (
                 0 <= int(s) < 2**32):
             raise ConfigError("seed", f"must be an integer in [0, 2^32), got {s!r}")
+
+
+class MetricsProbe:
+    """The sweep metrics of one flight on the reference core (the kernel computes the same
+    in its commander stage): overshoot past each waypoint, measured from the truth on
+    position ticks along the direction of travel, and the largest qx² + qy² (tilt)."""
+
+    __slots__ = ("wps", "dirs", "k_first", "overshoot", "xy2max")
+
+    def __init__(self, plan: FlightPlan, dt: float) -> None:
+        self.wps = [w.position for w in plan.waypoints]
+        self.dirs = waypoint_directions(plan).tolist()
+        self.k_first = first_position_tick(dt)
+        self.overshoot = [0.0] * len(self.wps)
+        self.xy2max = 0.0
+
+    def tick(self, k: int, position: Sequence[float], quaternion: Sequence[float],
+             flying: bool, index: int, position_tick: bool) -> None:
+        """Plant tick ``k``'s truth, before the commander's update."""
+        xy2 = quaternion[1] * quaternion[1] + quaternion[2] * quaternion[2]
+        if xy2 > self.xy2max:
+            self.xy2max = xy2
+        if position_tick and k > self.k_first and flying:
+            (wx, wy, wz), (ux, uy, uz) = self.wps[index], self.dirs[index]
+            proj = (position[0] - wx) * ux + (position[1] - wy) * uy
+            proj += (position[2] - wz) * uz
+            if proj > self.overshoot[index]:
+                self.overshoot[index] = proj
+
+    def crashed(self, quaternion: Sequence[float]) -> None:
+        """The crashed state was never measured: count its attitude."""
+        self.xy2max = max(self.xy2max,
+                          quaternion[1] * quaternion[1] + quaternion[2] * quaternion[2])

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from crazyflie_sil.batch.summaries import MetricsProbe
 from crazyflie_sil.config import RunConfig
 from crazyflie_sil.flight.commander import (
     COMPLETE,
@@ -118,6 +119,12 @@ def run_fast(cfg: RunConfig, plan: FlightPlan, out: Path | str | None = None,
             log.close(log.last_tick, {"status": "aborted"})
 
 
+def fly_reference(cfg: RunConfig, plan: FlightPlan, probe: MetricsProbe | None = None
+                  ) -> RunResult:
+    """One unrecorded flight on the reference core (the batch's fallback)."""
+    return _run_reference(cfg, plan, None, probe)
+
+
 def _result(summary: dict[str, Any], wall: float) -> RunResult:
     return RunResult(status=summary["status"], flight_time=summary["flight_time"],
                      waypoints=summary["waypoints"], ticks=summary["ticks"],
@@ -131,7 +138,6 @@ def _run_kernel(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> RunRes
 
     eng = CompiledEngine(cfg, plan, [{}], [cfg.seed], threads=1)
     tm = timing(cfg.vehicle.dt)
-    n_wp = len(plan.waypoints)
     names = {K.WAITING: WAITING, K.FLYING: FLYING, K.COMPLETE: COMPLETE,
              K.CRASHED: CRASHED, K.TIMEOUT: TIMEOUT}
     text = Commander(plan, cfg.vehicle.dt)  # formats flight_status as the reference does
@@ -181,8 +187,10 @@ def _run_kernel(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> RunRes
     return result
 
 
-def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> RunResult:
-    """The flight as one loop over the reference core's objects."""
+def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None,
+                   probe: MetricsProbe | None = None) -> RunResult:
+    """The flight as one loop over the reference core's objects (``probe``: the batch's
+    metrics, read from the truth)."""
     dt = cfg.vehicle.dt
     tm = timing(dt)
     plant = Plant(cfg.vehicle)
@@ -201,9 +209,12 @@ def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> Run
     try:
         while True:
             pos, quat, omega = plant.position, plant.quaternion, plant.omega
+            position_tick = is_position_tick(k)
+            if probe is not None:
+                probe.tick(k, pos, quat, commander.status == FLYING, commander.index,
+                           position_tick)
             linear = rotate_inverse(quat, plant.velocity)  # ground_truth/odom's body twist
             est = measure(pos, quat, linear, omega)
-            position_tick = is_position_tick(k)
             status_changed = False
             if position_tick:
                 status_changed = commander.update(k, est.position)
@@ -228,6 +239,8 @@ def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> Run
             if plant.crashed:
                 commander.end(k, CRASHED)
                 reason = plant.crashed
+                if probe is not None:
+                    probe.crashed(plant.quaternion)
                 break
         if log is not None and commander.status != COMPLETE:
             log.status(k, commander.status_text(k * dt))
