@@ -5,8 +5,8 @@ readable core the nodes run): it flies ``fly --fast`` (one flight, with its per-
 telemetry rows) and the batch (sweeps, tuning). Why compiled: CPython spends ~20 µs per
 tick on the reference's calls; here a flight-tick costs what its arithmetic and its nine
 C-library calls cost (~0.2 µs here at a quiet moment: ~45 % ``atan2``/``asin``/``sincos``,
-~25 % the 12 normals, the rest the vectorised arithmetic of estimator, firmware and plant). :mod:`.compiled` drives this
-module (threads, summaries).
+~25 % the 12 normals, the rest the vectorised arithmetic of estimator, firmware and plant).
+:mod:`.compiled` drives this module (threads, the recorded flight, summaries).
 
 **Exactness.** Each function here is the reference core's function of the same name written
 out again operation by operation, in the same order and association, on float64:
