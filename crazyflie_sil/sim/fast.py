@@ -196,7 +196,8 @@ def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None,
     plant = Plant(cfg.vehicle)
     plant.reset()
     sensors = Sensors(cfg.sensing, cfg.seed, dt, cfg.vehicle.gravity)
-    onboard = OnboardController(cfg.firmware_variant, cfg.firmware_params, cfg.gyro_lpf_hz)
+    onboard = OnboardController(cfg.firmware_variant, cfg.firmware_params, cfg.gyro_lpf_hz,
+                                dt)
     commander = Commander(plan, dt)
     max_tick = int(round(plan.timeout / dt))
     fc = onboard.fc

@@ -13,6 +13,7 @@ import math
 
 from crazyflie_sil.firmware import FirmwareController
 from crazyflie_sil.sensing.estimator import OdomFields
+from crazyflie_sil.sim.timing import timing
 
 _DEG = 180.0 / math.pi
 
@@ -20,19 +21,21 @@ _DEG = 180.0 / math.pi
 class OnboardController:
     """The firmware controller fed at its boundary, one plant tick at a time."""
 
-    __slots__ = ("fc",)
+    __slots__ = ("fc", "ticks")
 
     def __init__(self, variant: str, params: dict[str, float] | None = None,
-                 gyro_lpf_hz: float = 80.0) -> None:
+                 gyro_lpf_hz: float = 80.0, dt: float = 0.002) -> None:
         self.fc = FirmwareController(variant=variant, params=params or {},
                                      gyro_lpf_hz=gyro_lpf_hz)
+        self.ticks = timing(dt).firmware_ticks
 
     def reset(self) -> None:
         self.fc.reset()
 
     def step(self, k: int, estimate: OdomFields,
              setpoint: tuple[float, float, float, float] | None) -> tuple[int, int, int, int]:
-        """Run firmware ticks 2k+1 and 2k+2 on ``estimate``; return the motor PWM counts.
+        """Run plant tick ``k``'s firmware ticks (2k+1 and 2k+2 at 2 ms, k+1 at 1 ms,
+        ``sim/timing.py``) on ``estimate``; return the motor PWM counts of the last.
 
         :func:`quat_to_euler` and :func:`rotate` are written out here (same operations, so the
         same bits) because this runs every tick of every flight.
@@ -58,5 +61,6 @@ class OnboardController:
         gyro = (r[0] * _DEG, r[1] * _DEG, r[2] * _DEG)
         pos = estimate.position
         step = self.fc.step
-        step(2 * k + 1, setpoint, pos, velocity, attitude, gyro)
-        return step(2 * k + 2, setpoint, pos, velocity, attitude, gyro)
+        for tick in self.ticks(k):
+            motors = step(tick, setpoint, pos, velocity, attitude, gyro)
+        return motors
