@@ -19,6 +19,17 @@ if [ "$(cat "$stamp" 2>/dev/null || true)" != "$want" ]; then
     || { echo "bootstrap: install failed" >&2; exit 1; }
   echo "$want" > "$stamp"
 fi
+# The compiled kernel compiles here, once per machine and kernel version (numba caches it
+# beside the source), not in a user's first flight.
+kstamp="$VENV/.crazyflie_sil-kernel"
+kwant="$(cat "$ROOT"/crazyflie_sil/batch/*.py | sha256sum | cut -d' ' -f1)"
+if [ "$(cat "$kstamp" 2>/dev/null || true)" != "$kwant" ]; then
+  echo "bootstrap: compiling the kernel (about half a minute, once)" >&2
+  "$VENV/bin/python" -c "from crazyflie_sil.batch.compiled import warm_up; \
+print(f'bootstrap: kernel ready in {warm_up():.1f} s', flush=True)" >&2 \
+    && echo "$kwant" > "$kstamp" \
+    || echo "bootstrap: the compiled kernel is not usable here; the reference core flies" >&2
+fi
 export PATH="$VENV/bin:$PATH"
 # DDS stays on this machine (design.md §7): loopback + shared memory only, a test domain.
 export FASTDDS_DEFAULT_PROFILES_FILE="${FASTDDS_DEFAULT_PROFILES_FILE:-$ROOT/config/dds/fastdds_localhost.xml}"
