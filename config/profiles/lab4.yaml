@@ -27,6 +27,7 @@
       dt: 0.002                     # design.md §4: 500 Hz plant tick
       bbox_xy: 10.0                 # crash box (design.md §6), metres from the origin
       bbox_z: 10.0                  # crash box height, m (design.md §6)
+      rotor_drag: [0.0, 0.0, 0.0]   # the report has no rotor drag (kx, ky, kz kg/rad; 0 = term off)
     sensing:
       position_std: 0.005           # report Table 3, m
       velocity_std: 0.02            # report Table 3, m/s

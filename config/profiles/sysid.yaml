@@ -24,6 +24,7 @@
       dt: 0.002                     # design.md §4: 500 Hz plant tick
       bbox_xy: 10.0                 # crash box half-width, m (design.md §6)
       bbox_z: 10.0                  # crash box height, m (design.md §6)
+      rotor_drag: [-9.1785e-7, -9.1785e-7, -10.311e-7]   # Förster 2015, K_aero kg/rad: F_body = K (sum of rotor rad/s) v_body
     sensing:
       position_std: 0.005           # report Table 3
       velocity_std: 0.02            # report Table 3

@@ -57,7 +57,9 @@ MOTOR_POSITIONS_UNIT: tuple[tuple[int, int], ...] = ((1, -1), (-1, -1), (-1, 1),
 """Motor (x, y) in body FLU, in units of ``arm_lever``: M1 front-right … M4 front-left
 (firmware.md §11 table)."""
 
-_RPM_TO_RAD_S = 2.0 * math.pi / 60.0
+RPM_TO_RAD_S = 2.0 * math.pi / 60.0
+"""rad/s per RPM: the plant keeps rotor speeds in RPM (the report's unit), Förster's rotor
+drag and ``rotor_speed`` need rad/s."""
 
 
 class MotorModel:
@@ -217,8 +219,15 @@ class MotorModel:
     @property
     def rotor_speed(self) -> tuple[float, float, float, float]:
         """Current rotor speed magnitudes in rad/s (M1..M4); directions: ``SPIN_DIRECTIONS``."""
-        k = _RPM_TO_RAD_S
+        k = RPM_TO_RAD_S
         return (self._r1 * k, self._r2 * k, self._r3 * k, self._r4 * k)
+
+    @property
+    def speed_sum(self) -> float:
+        """Σω_i in rad/s, the rotor-drag factor (``vehicle.rotor_drag``), computed as
+        (RPM1 + RPM2 + RPM3 + RPM4)·RPM_TO_RAD_S, in that order: summed in RPM, converted
+        once (so it may differ in the last bit from ``sum(rotor_speed)``)."""
+        return (self._r1 + self._r2 + self._r3 + self._r4) * RPM_TO_RAD_S
 
     @property
     def thrust(self) -> tuple[float, float, float, float]:

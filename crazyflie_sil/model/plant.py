@@ -4,7 +4,9 @@ This is the object the fast-path simulator and the ROS plant node drive (design.
 §5): ``Plant.step(pwm)`` advances exactly one tick ``params.dt``:
 
 1. **motors** (``motors.py``): PWM → RPM (cubic, ramp, lag) → thrust and body torques;
-2. **rigid body** (``rigid_body.py``): Euler or RK4 with those inputs held over the tick;
+2. **rigid body** (``rigid_body.py``): Euler or RK4 with those inputs held over the tick,
+   plus the rotor drag (``vehicle.rotor_drag``) with the rotor-speed sum Σω of the same RPM,
+   also held; skipped entirely when the drag is (0, 0, 0);
 3. **ground contact** (below);
 4. **crash check** (below).
 
@@ -57,13 +59,15 @@ class Plant:
 
     __slots__ = (
         "params", "motors", "_body", "_integrate", "_dt", "_mg", "_tick", "_crashed",
-        "_on_ground", "_bb_xy", "_bb_z",
+        "_on_ground", "_bb_xy", "_bb_z", "_has_drag",
     )
 
     def __init__(self, params: VehicleParams) -> None:
         self.params = params
         self.motors = MotorModel(params)
-        self._body = RigidBody(params.mass, params.ixx, params.iyy, params.izz, params.gravity)
+        self._body = RigidBody(params.mass, params.ixx, params.iyy, params.izz, params.gravity,
+                               params.rotor_drag)
+        self._has_drag = self._body.has_drag
         # Bound method chosen once: no per-tick dispatch on the integrator name.
         self._integrate = (
             self._body.step_rk4 if params.integrator == "rk4" else self._body.step_euler
@@ -119,7 +123,7 @@ class Plant:
         )
         if not self._on_ground:
             thrust = sum(self.motors.thrust)
-            b.set_acceleration(thrust)
+            b.set_acceleration(thrust, self.motors.speed_sum)
 
     def step(self, pwm: Sequence[float]) -> None:
         """Advance exactly one tick: motors, rigid body, ground contact, crash check.
@@ -139,7 +143,10 @@ class Plant:
                 self._rest()
                 self._check_crash()  # e.g. came to rest outside the box
             return
-        self._integrate(thrust, tx, ty, tz, self._dt)
+        if self._has_drag:
+            self._integrate(thrust, tx, ty, tz, self._dt, self.motors.speed_sum)
+        else:
+            self._integrate(thrust, tx, ty, tz, self._dt)
         if b.pz < 0.0:
             # Touchdown: z crossed 0 downward.
             if 1.0 - 2.0 * (b.qx * b.qx + b.qy * b.qy) < 0.0:

@@ -27,6 +27,26 @@ the same). RK4 is written out using the structure of the ODE: (q, ω) do not dep
 v₁ = v₀ + h/6·(a₁ + 2a₂ + 2a₃ + a₄) and r₁ = r₀ + h·v₀ + h²/6·(a₁ + a₂ + a₃) — algebraically
 identical to RK4 on the full state. ``derivative`` is the same right-hand side as a plain
 function; ``test/test_model_reference.py`` pins both to a numpy reference.
+
+**Rotor drag** (Förster 2015, ``vehicle.rotor_drag``; off in the report's model). The
+body-frame force F_D = K·(Σω_i)·R(q)ᵀv, K = diag(kx, ky, kz) ≤ 0, adds to v'
+
+    v' = R(q)·[0, 0, F]/m + a_D − [0, 0, g],   a_D = R(q)·diag(cx, cy, cz)·R(q)ᵀ·v,
+    c = K·(Σω_i)/m
+
+(``drag_acceleration``, R(q) the rotation matrix of the quaternion, R₁₃ … R₃₃ written as
+the thrust term writes them). Σω_i is an *input*, held over the step like F and τ (it comes
+from the motors' RPM at the end of their tick, zero-order hold), while q and v are *state*.
+So the drag is treated like every other state-dependent term: Euler evaluates it at
+(q_k, v_k); RK4 evaluates it at each stage's own (q, v), with the stage velocities
+v₀ + h/2·(a₁ − g e_z), v₀ + h/2·(a₂ − g e_z), v₀ + h·(a₃ − g e_z), where a_i is the
+stage's thrust plus drag acceleration. That keeps RK4 fourth order in the drag too (the
+drag frozen at v₀ would be a first-order error hidden inside RK4), and the combination
+formulas above stay exact: they only use r' = v, which is linear, and a_i now includes
+a_D. The end-of-step read-out (what an IMU would see) includes the drag at (q_{k+1},
+v_{k+1}). With kx = ky = kz = 0 the term is *skipped*, not added as zero: adding 0.0·x
+could turn a −0.0 into +0.0 or carry a NaN/inf, and the drag-free path must stay the
+operations the compiled kernel and earlier bags were made with.
 """
 
 from __future__ import annotations
@@ -40,17 +60,48 @@ State = tuple[
 """(px, py, pz, vx, vy, vz, qw, qx, qy, qz, p, q, r)."""
 
 
+def drag_acceleration(w: float, x: float, y: float, z: float, vx: float, vy: float,
+                      vz: float, cx: float, cy: float, cz: float) -> tuple[float, float, float]:
+    """Rotor-drag acceleration in the world, R(q)·diag(cx, cy, cz)·R(q)ᵀ·v (module docstring).
+
+    ``c`` = K·(Σω)/m per axis (kg/rad · rad/s / kg = 1/s); the velocity is taken to the body,
+    scaled per body axis, and rotated back. R(q) is built from (w, x, y, z) as given (RK4's
+    stage quaternions are not unit, as in the thrust term). One definition of these
+    operations, in this order, for every integrator and read-out here — and for the kernel.
+    """
+    r11 = 1.0 - 2.0 * (y * y + z * z)
+    r12 = 2.0 * (x * y - w * z)
+    r13 = 2.0 * (x * z + w * y)
+    r21 = 2.0 * (x * y + w * z)
+    r22 = 1.0 - 2.0 * (x * x + z * z)
+    r23 = 2.0 * (y * z - w * x)
+    r31 = 2.0 * (x * z - w * y)
+    r32 = 2.0 * (y * z + w * x)
+    r33 = 1.0 - 2.0 * (x * x + y * y)
+    bx = cx * (r11 * vx + r21 * vy + r31 * vz)
+    by = cy * (r12 * vx + r22 * vy + r32 * vz)
+    bz = cz * (r13 * vx + r23 * vy + r33 * vz)
+    return (r11 * bx + r12 * by + r13 * bz,
+            r21 * bx + r22 * by + r23 * bz,
+            r31 * bx + r32 * by + r33 * bz)
+
+
 class RigidBody:
-    """Scalar state of the airframe and the two integrators. Not thread-safe, no checks."""
+    """Scalar state of the airframe and the two integrators. Not thread-safe, no checks.
+
+    ``drag`` = (kx, ky, kz) in kg/rad, ``vehicle.rotor_drag`` (module docstring); the
+    integrators and read-outs take the rotor-speed sum Σω (rad/s) as ``spin``.
+    """
 
     __slots__ = (
-        "mass", "ixx", "iyy", "izz", "gravity",
+        "mass", "ixx", "iyy", "izz", "gravity", "drag", "_has_drag", "_dkx", "_dky", "_dkz",
         "_inv_m", "_inv_ixx", "_inv_iyy", "_inv_izz", "_jx", "_jy", "_jz",
         "px", "py", "pz", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "wx", "wy", "wz",
         "ax", "ay", "az",
     )
 
-    def __init__(self, mass: float, ixx: float, iyy: float, izz: float, gravity: float) -> None:
+    def __init__(self, mass: float, ixx: float, iyy: float, izz: float, gravity: float,
+                 drag: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
         self.mass = mass
         self.ixx = ixx
         self.iyy = iyy
@@ -60,6 +111,13 @@ class RigidBody:
         self._inv_ixx = 1.0 / ixx
         self._inv_iyy = 1.0 / iyy
         self._inv_izz = 1.0 / izz
+        kx, ky, kz = (float(k) for k in drag)
+        self.drag = (kx, ky, kz)
+        # -0.0 == 0.0, so a -0.0 coefficient also counts as "no drag" (skipped).
+        self._has_drag = kx != 0.0 or ky != 0.0 or kz != 0.0
+        self._dkx = kx * self._inv_m
+        self._dky = ky * self._inv_m
+        self._dkz = kz * self._inv_m
         # Euler's equations, Eq. 10 with diagonal I:  p' = τx/ixx + jx·q·r, etc.
         self._jx = (iyy - izz) / ixx
         self._jy = (izz - ixx) / iyy
@@ -83,6 +141,17 @@ class RigidBody:
     def gyro_coupling(self) -> tuple[float, float, float]:
         """(jx, jy, jz) of Euler's equations: p' = τx/ixx + jx·q·r, etc."""
         return (self._jx, self._jy, self._jz)
+
+    @property
+    def drag_per_mass(self) -> tuple[float, float, float]:
+        """(kx·(1/m), ky·(1/m), kz·(1/m)): times ``spin`` they are the c of
+        ``drag_acceleration``."""
+        return (self._dkx, self._dky, self._dkz)
+
+    @property
+    def has_drag(self) -> bool:
+        """False when kx = ky = kz = 0: the drag term is then skipped, not added as zero."""
+        return self._has_drag
 
     # ------------------------------------------------------------------ state access
     def set_state(
@@ -109,8 +178,9 @@ class RigidBody:
         return (self.px, self.py, self.pz, self.vx, self.vy, self.vz,
                 self.qw, self.qx, self.qy, self.qz, self.wx, self.wy, self.wz)
 
-    def set_acceleration(self, thrust: float) -> None:
-        """Store v' at the current attitude for ``thrust`` (what an IMU would see now)."""
+    def set_acceleration(self, thrust: float, spin: float = 0.0) -> None:
+        """Store v' at the current attitude for ``thrust`` (what an IMU would see now);
+        ``spin`` = Σω in rad/s for the rotor drag."""
         f = 2.0 * thrust * self._inv_m
         qw = self.qw
         qx = self.qx
@@ -119,17 +189,32 @@ class RigidBody:
         self.ax = f * (qx * qz + qw * qy)
         self.ay = f * (qy * qz - qw * qx)
         self.az = f * (0.5 - qx * qx - qy * qy) - self.gravity
+        if self._has_drag:
+            dx, dy, dz = drag_acceleration(qw, qx, qy, qz, self.vx, self.vy, self.vz,
+                                           self._dkx * spin, self._dky * spin,
+                                           self._dkz * spin)
+            self.ax += dx
+            self.ay += dy
+            self.az += dz
 
     # ------------------------------------------------------------------ equations
-    def derivative(self, state: State, thrust: float, tx: float, ty: float, tz: float) -> State:
-        """ẋ = f(x, u) of the module docstring, as a plain function (for tests and tools)."""
+    def derivative(self, state: State, thrust: float, tx: float, ty: float, tz: float,
+                   spin: float = 0.0) -> State:
+        """ẋ = f(x, u) of the module docstring, as a plain function (for tests and tools);
+        ``spin`` = Σω in rad/s for the rotor drag."""
         _px, _py, _pz, vx, vy, vz, qw, qx, qy, qz, p, q, r = state
         f = 2.0 * thrust * self._inv_m
+        ax = f * (qx * qz + qw * qy)
+        ay = f * (qy * qz - qw * qx)
+        az = f * (0.5 - qx * qx - qy * qy) - self.gravity
+        if self._has_drag:
+            dx, dy, dz = drag_acceleration(qw, qx, qy, qz, vx, vy, vz, self._dkx * spin,
+                                           self._dky * spin, self._dkz * spin)
+            ax += dx
+            ay += dy
+            az += dz
         return (
-            vx, vy, vz,
-            f * (qx * qz + qw * qy),
-            f * (qy * qz - qw * qx),
-            f * (0.5 - qx * qx - qy * qy) - self.gravity,
+            vx, vy, vz, ax, ay, az,
             0.5 * (-qx * p - qy * q - qz * r),
             0.5 * (qw * p + qy * r - qz * q),
             0.5 * (qw * q + qz * p - qx * r),
@@ -140,8 +225,13 @@ class RigidBody:
         )
 
     # ------------------------------------------------------------------ integrators
-    def step_euler(self, thrust: float, tx: float, ty: float, tz: float, h: float) -> None:
-        """Forward Euler over h (report Eq. 11), then renormalise q and store v'(t+h)."""
+    def step_euler(self, thrust: float, tx: float, ty: float, tz: float, h: float,
+                   spin: float = 0.0) -> None:
+        """Forward Euler over h (report Eq. 11), then renormalise q and store v'(t+h).
+
+        ``spin`` = Σω (rad/s) for the rotor drag, evaluated at (q_k, v_k) and added to the
+        new velocity as a separate h·a_D after the thrust-and-gravity update.
+        """
         qw = self.qw
         qx = self.qx
         qy = self.qy
@@ -160,6 +250,15 @@ class RigidBody:
         self.vx = vx + h * f * (qx * qz + qw * qy)
         self.vy = vy + h * f * (qy * qz - qw * qx)
         self.vz = vz + h * (f * (0.5 - qx * qx - qy * qy) - g)
+        drag = self._has_drag
+        cx = self._dkx * spin
+        cy = self._dky * spin
+        cz = self._dkz * spin
+        if drag:
+            dx, dy, dz = drag_acceleration(qw, qx, qy, qz, vx, vy, vz, cx, cy, cz)
+            self.vx += h * dx
+            self.vy += h * dy
+            self.vz += h * dz
         hh = 0.5 * h
         nw = qw + hh * (-qx * p - qy * q - qz * r)
         nx = qx + hh * (qw * p + qy * r - qz * q)
@@ -180,9 +279,20 @@ class RigidBody:
         self.ax = f * (qx * qz + qw * qy)
         self.ay = f * (qy * qz - qw * qx)
         self.az = f * (0.5 - qx * qx - qy * qy) - g
+        if drag:
+            dx, dy, dz = drag_acceleration(qw, qx, qy, qz, self.vx, self.vy, self.vz,
+                                           cx, cy, cz)
+            self.ax += dx
+            self.ay += dy
+            self.az += dz
 
-    def step_rk4(self, thrust: float, tx: float, ty: float, tz: float, h: float) -> None:
-        """Classic RK4 over h with constant inputs, then renormalise q and store v'(t+h)."""
+    def step_rk4(self, thrust: float, tx: float, ty: float, tz: float, h: float,
+                 spin: float = 0.0) -> None:
+        """Classic RK4 over h with constant inputs, then renormalise q and store v'(t+h).
+
+        ``spin`` = Σω (rad/s) for the rotor drag, held over the step; the drag is added to
+        each stage's thrust acceleration a_i at that stage's (q, v) (module docstring).
+        """
         w0 = self.qw
         x0 = self.qx
         y0 = self.qy
@@ -199,10 +309,22 @@ class RigidBody:
         jy = self._jy
         jz = self._jz
         hh = 0.5 * h
+        vx0 = self.vx
+        vy0 = self.vy
+        vz0 = self.vz
+        drag = self._has_drag
+        cx = self._dkx * spin
+        cy = self._dky * spin
+        cz = self._dkz * spin
         # Stage 1 (k·q' holds ½ q ⊗ (0, ω) already halved: d = ½(...)).
         a1x = f * (x0 * z0 + w0 * y0)
         a1y = f * (y0 * z0 - w0 * x0)
         a1z = f * (0.5 - x0 * x0 - y0 * y0)
+        if drag:
+            dx, dy, dz = drag_acceleration(w0, x0, y0, z0, vx0, vy0, vz0, cx, cy, cz)
+            a1x += dx
+            a1y += dy
+            a1z += dz
         kw1 = -x0 * p0 - y0 * q0 - z0 * r0
         kx1 = w0 * p0 + y0 * r0 - z0 * q0
         ky1 = w0 * q0 + z0 * p0 - x0 * r0
@@ -222,6 +344,12 @@ class RigidBody:
         a2x = f * (x * z + w * y)
         a2y = f * (y * z - w * x)
         a2z = f * (0.5 - x * x - y * y)
+        if drag:
+            dx, dy, dz = drag_acceleration(w, x, y, z, vx0 + hh * a1x, vy0 + hh * a1y,
+                                           vz0 + hh * (a1z - g), cx, cy, cz)
+            a2x += dx
+            a2y += dy
+            a2z += dz
         kw2 = -x * p - y * q - z * r
         kx2 = w * p + y * r - z * q
         ky2 = w * q + z * p - x * r
@@ -240,6 +368,12 @@ class RigidBody:
         a3x = f * (x * z + w * y)
         a3y = f * (y * z - w * x)
         a3z = f * (0.5 - x * x - y * y)
+        if drag:
+            dx, dy, dz = drag_acceleration(w, x, y, z, vx0 + hh * a2x, vy0 + hh * a2y,
+                                           vz0 + hh * (a2z - g), cx, cy, cz)
+            a3x += dx
+            a3y += dy
+            a3z += dz
         kw3 = -x * p - y * q - z * r
         kx3 = w * p + y * r - z * q
         ky3 = w * q + z * p - x * r
@@ -258,6 +392,12 @@ class RigidBody:
         a4x = f * (x * z + w * y)
         a4y = f * (y * z - w * x)
         a4z = f * (0.5 - x * x - y * y)
+        if drag:
+            dx, dy, dz = drag_acceleration(w, x, y, z, vx0 + h * a3x, vy0 + h * a3y,
+                                           vz0 + h * (a3z - g), cx, cy, cz)
+            a4x += dx
+            a4y += dy
+            a4z += dz
         kw4 = -x * p - y * q - z * r
         kx4 = w * p + y * r - z * q
         ky4 = w * q + z * p - x * r
@@ -268,15 +408,12 @@ class RigidBody:
         # Combine.  Translational: see module docstring (gravity is constant in every stage).
         h6 = h / 6.0
         hh6 = h * h6
-        vx = self.vx
-        vy = self.vy
-        vz = self.vz
-        self.px += h * vx + hh6 * (a1x + a2x + a3x)
-        self.py += h * vy + hh6 * (a1y + a2y + a3y)
-        self.pz += h * vz + hh6 * (a1z + a2z + a3z) - 0.5 * h * h * g
-        self.vx = vx + h6 * (a1x + 2.0 * (a2x + a3x) + a4x)
-        self.vy = vy + h6 * (a1y + 2.0 * (a2y + a3y) + a4y)
-        self.vz = vz + h6 * (a1z + 2.0 * (a2z + a3z) + a4z) - h * g
+        self.px += h * vx0 + hh6 * (a1x + a2x + a3x)
+        self.py += h * vy0 + hh6 * (a1y + a2y + a3y)
+        self.pz += h * vz0 + hh6 * (a1z + a2z + a3z) - 0.5 * h * h * g
+        self.vx = vx0 + h6 * (a1x + 2.0 * (a2x + a3x) + a4x)
+        self.vy = vy0 + h6 * (a1y + 2.0 * (a2y + a3y) + a4y)
+        self.vz = vz0 + h6 * (a1z + 2.0 * (a2z + a3z) + a4z) - h * g
         h12 = 0.5 * h6
         w = w0 + h12 * (kw1 + 2.0 * (kw2 + kw3) + kw4)
         x = x0 + h12 * (kx1 + 2.0 * (kx2 + kx3) + kx4)
@@ -297,3 +434,8 @@ class RigidBody:
         self.ax = f * (x * z + w * y)
         self.ay = f * (y * z - w * x)
         self.az = f * (0.5 - x * x - y * y) - g
+        if drag:
+            dx, dy, dz = drag_acceleration(w, x, y, z, self.vx, self.vy, self.vz, cx, cy, cz)
+            self.ax += dx
+            self.ay += dy
+            self.az += dz

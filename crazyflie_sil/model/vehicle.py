@@ -94,6 +94,11 @@ class VehicleParams:
     """m: |x| or |y| beyond this is a crash (design.md §6)."""
     bbox_z: float = 10.0
     """m: z beyond this is a crash (the ground, z = 0, is a surface, not a crash)."""
+    rotor_drag: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """(kx, ky, kz) in kg/rad: rotor drag F_body = diag(kx, ky, kz)·(Σω_i)·v_body, Σω_i the
+    sum of the four rotor speeds in rad/s, v_body the velocity in body FLU (Förster 2015,
+    K_aero; ``rigid_body.py``). Each k ≤ 0, so the force opposes the motion. (0, 0, 0), the
+    report's model, switches the term off: the integrators then skip it entirely."""
 
     def __post_init__(self) -> None:
         # Coerce YAML ints to float and lists to tuples (the dataclass is frozen, hence
@@ -105,6 +110,9 @@ class VehicleParams:
                 continue
             if name == "rpm_poly":
                 object.__setattr__(self, name, _check_rpm_poly(value))
+                continue
+            if name == "rotor_drag":
+                object.__setattr__(self, name, _check_rotor_drag(value))
                 continue
             object.__setattr__(self, name, _as_float(name, value))
         for name in _POSITIVE:
@@ -157,3 +165,20 @@ def _check_rpm_poly(value: Any) -> tuple[float, float, float, float]:
     if rpm_from_pwm((c3, c2, c1, c0), PWM_MAX) <= 0.0:
         raise ValueError("rpm_poly: RPM at PWM 65535 must be > 0")
     return (c3, c2, c1, c0)
+
+
+def _check_rotor_drag(value: Any) -> tuple[float, float, float]:
+    """Three finite coefficients (kx, ky, kz), each ≤ 0.
+
+    A positive k would push the vehicle along its own velocity — energy from nowhere, and a
+    velocity that grows exponentially: almost surely Förster's K_aero typed without its
+    minus sign, so it is refused rather than flown.
+    """
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 3:
+        raise ValueError(f"rotor_drag: expected 3 coefficients (kx, ky, kz), got {value!r}")
+    kx, ky, kz = (_as_float(f"rotor_drag[{i}]", v) for i, v in enumerate(value))
+    for i, k in enumerate((kx, ky, kz)):
+        if k > 0.0:
+            raise ValueError(f"rotor_drag[{i}]: must be <= 0 (the drag opposes the motion; "
+                             f"Förster's K_aero is negative), got {k!r}")
+    return (kx, ky, kz)
