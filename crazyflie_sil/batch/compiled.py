@@ -48,7 +48,7 @@ from crazyflie_sil.firmware.lpf2p import Lpf2p
 from crazyflie_sil.firmware.position_controller import make_position_controller
 from crazyflie_sil.flight.plan import FlightPlan
 from crazyflie_sil.model import Plant
-from crazyflie_sil.model.motors import _RPM_TO_RAD_S as RPM_TO_RAD_S
+from crazyflie_sil.model.motors import RPM_TO_RAD_S
 from crazyflie_sil.sensing.noise import SensorNoise
 from crazyflie_sil.sim.timing import timing
 
@@ -223,6 +223,7 @@ class CompiledEngine:
         c3, c2, c1, c0 = vp.rpm_poly             # MotorModel's coefficients
         inv_ixx, inv_iyy, inv_izz = body.inv_inertia
         jx, jy, jz = body.gyro_coupling
+        dkx, dky, dkz = body.drag_per_mass
         b0, b1, b2, a1, a2 = self.pf
         self.wp = np.array([w.position for w in plan.waypoints], dtype=float)
         self.wdir = np.ascontiguousarray(waypoint_directions(plan))
@@ -236,7 +237,8 @@ class CompiledEngine:
             c3=c3, c2=c2, c1=c1, c0=c0, kf=motors.kf, km=motors.km, arm=vp.arm_lever,
             alpha=motors.lag_alpha, max_step=motors.max_rpm_step, inv_m=body.inv_mass,
             inv_ixx=inv_ixx, inv_iyy=inv_iyy, inv_izz=inv_izz, jx=jx, jy=jy, jz=jz,
-            gravity=body.gravity, mg=plant.weight, bb_xy=vp.bbox_xy, bb_z=vp.bbox_z,
+            gravity=body.gravity, drag=body.has_drag, dkx=dkx, dky=dky, dkz=dkz,
+            mg=plant.weight, bb_xy=vp.bbox_xy, bb_z=vp.bbox_z,
             gm_a=gm_a, tol2=plan.tolerance * plan.tolerance, yaw_sp=plan.yaw_deg,
             max_tick=int(round(plan.timeout / dt)), k_first=first_position_tick(dt),
             deg=_DEG, deg2rad=_DEG2RAD, fw_n=timing(dt).firmware_per_plant,

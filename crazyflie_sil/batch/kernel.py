@@ -191,6 +191,10 @@ class Constants(NamedTuple):
     jy: float
     jz: float
     gravity: float
+    drag: bool           # rotor drag on (RigidBody.has_drag)
+    dkx: float           # RigidBody.drag_per_mass
+    dky: float
+    dkz: float
     mg: float            # Plant
     bb_xy: float
     bb_z: float
@@ -806,11 +810,33 @@ def _lanes_rates_and_mix(B: np.ndarray, BI: np.ndarray, nv: int, c: Constants) -
 
 # ================================================================ plant pieces (scalars)
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _drag_acc(w: float, x: float, y: float, z: float, vx: float, vy: float, vz: float,
+              cx: float, cy: float, cz: float) -> tuple[float, float, float]:
+    """``rigid_body.drag_acceleration``: R(q)·diag(c)·R(q)ᵀ·v."""
+    r11 = 1.0 - 2.0 * (y * y + z * z)
+    r12 = 2.0 * (x * y - w * z)
+    r13 = 2.0 * (x * z + w * y)
+    r21 = 2.0 * (x * y + w * z)
+    r22 = 1.0 - 2.0 * (x * x + z * z)
+    r23 = 2.0 * (y * z - w * x)
+    r31 = 2.0 * (x * z - w * y)
+    r32 = 2.0 * (y * z + w * x)
+    r33 = 1.0 - 2.0 * (x * x + y * y)
+    bx = cx * (r11 * vx + r21 * vy + r31 * vz)
+    by = cy * (r12 * vx + r22 * vy + r32 * vz)
+    bz = cz * (r13 * vx + r23 * vy + r33 * vz)
+    return (r11 * bx + r12 * by + r13 * bz,
+            r21 * bx + r22 * by + r23 * bz,
+            r31 * bx + r32 * by + r33 * bz)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _step_euler(px: float, py: float, pz: float, vx: float, vy: float, vz: float, qw: float,
                 qx: float, qy: float, qz: float, p: float, q: float, r: float, thrust: float,
-                tx: float, ty: float, tz: float, h: float, c: Constants) -> tuple[float, ...]:
+                tx: float, ty: float, tz: float, h: float, cx: float, cy: float, cz: float,
+                c: Constants) -> tuple[float, ...]:
     """``RigidBody.step_euler`` → the new 13 state values (acceleration read-out left out:
-    nothing here uses it)."""
+    nothing here uses it); ``cx, cy, cz``: the rotor drag's K·Σω/m when ``c.drag``."""
     f = 2.0 * thrust * c.inv_m
     g = c.gravity
     px += h * vx
@@ -819,6 +845,11 @@ def _step_euler(px: float, py: float, pz: float, vx: float, vy: float, vz: float
     nvx = vx + h * f * (qx * qz + qw * qy)
     nvy = vy + h * f * (qy * qz - qw * qx)
     nvz = vz + h * (f * (0.5 - qx * qx - qy * qy) - g)
+    if c.drag:
+        dx, dy, dz = _drag_acc(qw, qx, qy, qz, vx, vy, vz, cx, cy, cz)
+        nvx += h * dx
+        nvy += h * dy
+        nvz += h * dz
     hh = 0.5 * h
     nw = qw + hh * (-qx * p - qy * q - qz * r)
     nx = qx + hh * (qw * p + qy * r - qz * q)
@@ -847,8 +878,11 @@ def _rk4_slope(w: float, x: float, y: float, z: float, p: float, q: float, r: fl
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _step_rk4(px: float, py: float, pz: float, vx: float, vy: float, vz: float, w0: float,
               x0: float, y0: float, z0: float, p0: float, q0: float, r0: float, thrust: float,
-              tx: float, ty: float, tz: float, h: float, c: Constants) -> tuple[float, ...]:
-    """``RigidBody.step_rk4`` → the new 13 state values (acceleration read-out left out)."""
+              tx: float, ty: float, tz: float, h: float, cx: float, cy: float, cz: float,
+              c: Constants) -> tuple[float, ...]:
+    """``RigidBody.step_rk4`` → the new 13 state values (acceleration read-out left out);
+    with ``c.drag`` each stage's thrust acceleration gets the rotor drag at that stage's
+    (q, v)."""
     f = 2.0 * thrust * c.inv_m
     g = c.gravity
     ax_ = tx * c.inv_ixx
@@ -857,19 +891,55 @@ def _step_rk4(px: float, py: float, pz: float, vx: float, vy: float, vz: float, 
     jx = c.jx
     jy = c.jy
     jz = c.jz
+    drag = c.drag
     hh = 0.5 * h
     cc = 0.5 * hh
     a1x, a1y, a1z, kw1, kx1, ky1, kz1, kp1, kq1, kr1 = _rk4_slope(
         w0, x0, y0, z0, p0, q0, r0, f, ax_, ay_, az_, jx, jy, jz)
+    if drag:
+        dx, dy, dz = _drag_acc(w0, x0, y0, z0, vx, vy, vz, cx, cy, cz)
+        a1x += dx
+        a1y += dy
+        a1z += dz
+    w = w0 + cc * kw1
+    x = x0 + cc * kx1
+    y = y0 + cc * ky1
+    z = z0 + cc * kz1
     a2x, a2y, a2z, kw2, kx2, ky2, kz2, kp2, kq2, kr2 = _rk4_slope(
-        w0 + cc * kw1, x0 + cc * kx1, y0 + cc * ky1, z0 + cc * kz1,
-        p0 + hh * kp1, q0 + hh * kq1, r0 + hh * kr1, f, ax_, ay_, az_, jx, jy, jz)
+        w, x, y, z, p0 + hh * kp1, q0 + hh * kq1, r0 + hh * kr1, f, ax_, ay_, az_,
+        jx, jy, jz)
+    if drag:
+        dx, dy, dz = _drag_acc(w, x, y, z, vx + hh * a1x, vy + hh * a1y,
+                               vz + hh * (a1z - g), cx, cy, cz)
+        a2x += dx
+        a2y += dy
+        a2z += dz
+    w = w0 + cc * kw2
+    x = x0 + cc * kx2
+    y = y0 + cc * ky2
+    z = z0 + cc * kz2
     a3x, a3y, a3z, kw3, kx3, ky3, kz3, kp3, kq3, kr3 = _rk4_slope(
-        w0 + cc * kw2, x0 + cc * kx2, y0 + cc * ky2, z0 + cc * kz2,
-        p0 + hh * kp2, q0 + hh * kq2, r0 + hh * kr2, f, ax_, ay_, az_, jx, jy, jz)
+        w, x, y, z, p0 + hh * kp2, q0 + hh * kq2, r0 + hh * kr2, f, ax_, ay_, az_,
+        jx, jy, jz)
+    if drag:
+        dx, dy, dz = _drag_acc(w, x, y, z, vx + hh * a2x, vy + hh * a2y,
+                               vz + hh * (a2z - g), cx, cy, cz)
+        a3x += dx
+        a3y += dy
+        a3z += dz
+    w = w0 + hh * kw3
+    x = x0 + hh * kx3
+    y = y0 + hh * ky3
+    z = z0 + hh * kz3
     a4x, a4y, a4z, kw4, kx4, ky4, kz4, kp4, kq4, kr4 = _rk4_slope(
-        w0 + hh * kw3, x0 + hh * kx3, y0 + hh * ky3, z0 + hh * kz3,
-        p0 + h * kp3, q0 + h * kq3, r0 + h * kr3, f, ax_, ay_, az_, jx, jy, jz)
+        w, x, y, z, p0 + h * kp3, q0 + h * kq3, r0 + h * kr3, f, ax_, ay_, az_,
+        jx, jy, jz)
+    if drag:
+        dx, dy, dz = _drag_acc(w, x, y, z, vx + h * a3x, vy + h * a3y,
+                               vz + h * (a3z - g), cx, cy, cz)
+        a4x += dx
+        a4y += dy
+        a4z += dz
     h6 = h / 6.0
     hh6 = h * h6
     npx = px + (h * vx + hh6 * (a1x + a2x + a3x))
@@ -978,13 +1048,19 @@ def _lanes_plant(B: np.ndarray, BI: np.ndarray, nv: int, c: Constants) -> None:
         ty = kfd * (w2 + w3 - w1 - w4)
         tz = c.km * (w2 + w4 - w1 - w3)
         thrust = kf * (w1 + w2 + w3 + w4)
+        spin = (r1 + r2 + r3 + r4) * c.rpm_to_rad   # MotorModel.speed_sum (rotor drag)
+        cx = c.dkx * spin
+        cy = c.dky * spin
+        cz = c.dkz * spin
         # ---- Plant.step: ground contact (resting, lift-off, touchdown), crash check
         if rk4:
             npx, npy, npz, nvx, nvy, nvz, nqw, nqx, nqy, nqz, nwx, nwy, nwz = _step_rk4(
-                px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, thrust, tx, ty, tz, c.dt, c)
+                px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, thrust, tx, ty, tz, c.dt,
+                cx, cy, cz, c)
         else:
             npx, npy, npz, nvx, nvy, nvz, nqw, nqx, nqy, nqz, nwx, nwy, nwz = _step_euler(
-                px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, thrust, tx, ty, tz, c.dt, c)
+                px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, thrust, tx, ty, tz, c.dt,
+                cx, cy, cz, c)
         crash = 0
         rest = False
         if pz <= 0.0 and vz <= 0.0 and thrust * (1.0 - 2.0 * (qx * qx + qy * qy)) < c.mg:
