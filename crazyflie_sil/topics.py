@@ -1,100 +1,56 @@
-"""Topic names and types of a run (design.md §4), in one place for the nodes and the fast path.
+"""Topic names and types of a run (design.md §4), derived from the stream table.
 
-Only stock message types go on the wire, so every ROS tool reads every topic; the
-project's own ``crazyflie_sil/msg/RunRecord`` (``msg_defs/``) exists only in bags.
+The table itself — topic, message type, rate, producer, fields — is
+:data:`crazyflie_sil.streams.STREAMS`; this module gives its fully qualified names for one
+vehicle namespace, for the fast path, the loader and the tests.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-CLOCK = "rosgraph_msgs/msg/Clock"
-ODOMETRY = "nav_msgs/msg/Odometry"
-JOINT_STATE = "sensor_msgs/msg/JointState"
-IMU = "sensor_msgs/msg/Imu"
-POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
-VECTOR3_STAMPED = "geometry_msgs/msg/Vector3Stamped"
-STRING = "std_msgs/msg/String"
-RUN_RECORD = "crazyflie_sil/msg/RunRecord"
+from crazyflie_sil.streams import (
+    CLOCK,
+    IMU,
+    JOINT_STATE,
+    MOTOR_NAMES,
+    ODOMETRY,
+    POSE_STAMPED,
+    RUN_RECORD,
+    STREAMS,
+    STRING,
+    VECTOR3_STAMPED,
+    WORLD_FRAME,
+)
 
-MOTOR_NAMES = ("m1", "m2", "m3", "m4")
-WORLD_FRAME = "world"
+__all__ = ["CLOCK", "IMU", "JOINT_STATE", "MOTOR_NAMES", "ODOMETRY", "POSE_STAMPED",
+           "RUN_RECORD", "STRING", "VECTOR3_STAMPED", "WORLD_FRAME", "Topics"]
 
 
 @dataclass(frozen=True)
 class Topics:
-    """Fully qualified topic names for one vehicle namespace (``cf1`` by default)."""
+    """Fully qualified topic names for one vehicle namespace (``cf1`` by default).
+
+    Every stream's key is an attribute: ``Topics("cf1").odom == "/cf1/odom"``,
+    ``.clock == "/clock"``, ``.thrust == "/cf1/controller/thrust"``.
+    """
 
     namespace: str = "cf1"
 
-    def _ns(self, name: str) -> str:
-        ns = self.namespace.strip("/")
-        return f"/{ns}/{name}" if ns else f"/{name}"
+    def __getattr__(self, key: str) -> str:
+        if key.startswith("__"):
+            raise AttributeError(key)
+        try:
+            stream = STREAMS[key]
+        except KeyError:
+            raise AttributeError(f"no stream {key!r} in crazyflie_sil.streams") from None
+        return stream.absolute(self.namespace)
 
     @property
     def base_frame(self) -> str:
         ns = self.namespace.strip("/")
         return f"{ns}/base_link" if ns else "base_link"
 
-    clock = "/clock"
-
-    @property
-    def ground_truth_odom(self) -> str:
-        return self._ns("ground_truth/odom")
-
-    @property
-    def ground_truth_rotors(self) -> str:
-        return self._ns("ground_truth/rotors")
-
-    @property
-    def odom(self) -> str:
-        return self._ns("odom")
-
-    @property
-    def imu(self) -> str:
-        return self._ns("imu")
-
-    @property
-    def cmd_position(self) -> str:
-        return self._ns("cmd_position")
-
-    @property
-    def motors(self) -> str:
-        return self._ns("motors")
-
-    @property
-    def velocity_setpoint(self) -> str:
-        return self._ns("controller/velocity_setpoint")
-
-    @property
-    def attitude_setpoint(self) -> str:
-        return self._ns("controller/attitude_setpoint")
-
-    @property
-    def rate_setpoint(self) -> str:
-        return self._ns("controller/rate_setpoint")
-
-    @property
-    def flight_status(self) -> str:
-        return self._ns("flight_status")
-
-    @property
-    def run_record(self) -> str:
-        return self._ns("run_record")
-
     def all(self) -> dict[str, str]:
-        """Every recorded topic → its message type, in recording order."""
-        return {
-            self.clock: CLOCK,
-            self.ground_truth_odom: ODOMETRY,
-            self.ground_truth_rotors: JOINT_STATE,
-            self.odom: ODOMETRY,
-            self.imu: IMU,
-            self.cmd_position: POSE_STAMPED,
-            self.motors: JOINT_STATE,
-            self.velocity_setpoint: VECTOR3_STAMPED,
-            self.attitude_setpoint: VECTOR3_STAMPED,
-            self.rate_setpoint: VECTOR3_STAMPED,
-            self.flight_status: STRING,
-            self.run_record: RUN_RECORD,
-        }
+        """Every topic of a fast-path bag → its message type, in recording order."""
+        return {s.absolute(self.namespace): s.msgtype for s in STREAMS.recorded(graph=False)}

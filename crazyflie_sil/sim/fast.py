@@ -85,11 +85,14 @@ def run_fast(cfg: RunConfig, plan: FlightPlan, out: Path | str | None = None,
                 setpoint = commander.setpoint()
             pwm = control(k, est, setpoint)
             if log is not None:
-                log.tick(k, pos, linear, quat, omega, sensors.velocity_world, plant.rotor_speed,
-                         plant.rotor_thrust, est, pwm,
-                         setpoint if position_tick else None,
-                         fc.velocity_setpoint if position_tick else None,
-                         fc.attitude_setpoint, fc.rate_setpoint)
+                log.tick(k, position_tick, position=pos, quaternion=quat, linear=linear,
+                         omega=omega, rotor_speed=plant.rotor_speed,
+                         rotor_thrust=plant.rotor_thrust, est_position=est.position,
+                         est_orientation=est.orientation, est_linear=est.linear,
+                         est_angular=est.angular, velocity_world=sensors.velocity_world,
+                         setpoint=setpoint, velocity_setpoint=fc.velocity_setpoint,
+                         pwm=pwm, attitude_setpoint=fc.attitude_setpoint,
+                         rate_setpoint=fc.rate_setpoint)
                 if status_changed:
                     log.status(k, commander.status_text(k * dt))
             if commander.status == COMPLETE:

@@ -1,16 +1,19 @@
-"""Recording on the fast path: per-tick values into a buffer, whole blocks into the bag.
+"""Recording on the fast path: one telemetry record per tick, whole blocks into the bag.
 
 Serialising ~12 messages per tick one by one would cost more than the simulation itself, so
-values are packed into a preallocated buffer (≈1.6 µs per tick) and every
-``FLUSH_TICKS`` ticks (1 s of simulated time) they become numpy arrays, are encoded to CDR
-vectorised and written as one batch per topic (``bag.writer.BagWriter.write_many``). At most
-one block is lost if the process is killed; every normal end closes the bag.
+each tick's values are one record of :data:`crazyflie_sil.streams.TELEMETRY` (a structured
+dtype declared by the stream table), packed into a preallocated block (one ``struct`` call
+per tick, the cheapest way measured); every ``FLUSH_TICKS`` ticks (1 s of simulated time)
+the block is encoded to CDR vectorised, stream by stream as the table declares, and written
+as one batch per topic (``bag.writer.BagWriter.write_many``). At most one block is lost if
+the process is killed; every normal end closes the bag.
 """
 
 from __future__ import annotations
 
 import math
 import struct
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -21,15 +24,22 @@ from crazyflie_sil.bag import cdr
 from crazyflie_sil.bag.writer import BagWriter
 from crazyflie_sil.config import RunConfig
 from crazyflie_sil.flight.plan import FlightPlan
-from crazyflie_sil.model.frames import Quat, Vec3, euler_to_quat
-from crazyflie_sil.sensing.estimator import OdomFields, imu_specific_force_many
+from crazyflie_sil.model.frames import euler_to_quat
+from crazyflie_sil.sensing.estimator import imu_specific_force_many
 from crazyflie_sil.sim.timing import stamp_ns
-from crazyflie_sil.topics import MOTOR_NAMES, WORLD_FRAME, Topics
+from crazyflie_sil.streams import (
+    CONVERSIONS,
+    JOINT_STATE,
+    ODOMETRY,
+    POSITION_TICK,
+    STREAMS,
+    TELEMETRY,
+    Stream,
+    telemetry_fields,
+)
+from crazyflie_sil.topics import Topics
 
 FLUSH_TICKS = 500  # 1 s of sim time: at most that is lost on SIGKILL (design.md §6)
-_ROW = 47  # floats per tick in TickLog._buf
-_ROW_BYTES = 8 * _ROW
-_PACK = struct.Struct(f"<{_ROW}d").pack_into
 _RAD = math.pi / 180.0
 
 
@@ -60,8 +70,121 @@ def bag_custom_data(cfg: RunConfig, plan: FlightPlan) -> dict[str, str]:
     }
 
 
+def _struct_format(dtype: np.dtype) -> str:
+    """The ``struct`` format that packs one record of ``dtype`` (its padding included)."""
+    fmt, pos = ["<"], 0
+    codes = {"<i8": "q", "|b1": "?", "<f8": "d"}
+    for name in sorted(dtype.names, key=lambda n: dtype.fields[n][1]):
+        sub, off = dtype.fields[name][:2]
+        if off > pos:
+            fmt.append(f"{off - pos}x")
+        base, shape = (sub.base, sub.shape) if sub.shape else (sub, ())
+        count = shape[0] if shape else 1
+        fmt.append(f"{count if count > 1 else ''}{codes[base.str]}")
+        pos = off + sub.itemsize
+    if dtype.itemsize > pos:
+        fmt.append(f"{dtype.itemsize - pos}x")
+    return "".join(fmt)
+
+
+_PACK = struct.Struct(_struct_format(TELEMETRY))
+assert _PACK.size == TELEMETRY.itemsize
+_FIELDS = telemetry_fields()
+_NAN = float("nan")
+
+
+def cdr_layout(stream: Stream, base_frame: str) -> cdr.CdrLayout:
+    """The CDR layout of ``stream``'s messages (frames, joint names, sequence lengths)."""
+    make = cdr.LAYOUTS[stream.msgtype]
+    if stream.msgtype == ODOMETRY:
+        return make(stream.frame_id(base_frame), stream.child_frame_id(base_frame))
+    if stream.msgtype == JOINT_STATE:
+        widths = {f.slot: f.width for f in stream.fields}
+        counts = tuple(widths.get(slot, 0) for slot in ("position", "velocity", "effort"))
+        return make(stream.frame_id(base_frame), stream.joints, counts)
+    if stream.frame:
+        return make(stream.frame_id(base_frame))
+    return make()
+
+
+class BlockEncoder:
+    """Telemetry records → every per-tick stream's CDR messages, block by block.
+
+    The conversions (``streams.CONVERSIONS``) use the same operations a node uses per
+    message, so the values are bit-identical; the IMU's Δv needs the world velocity of the
+    tick before each block, which this keeps.
+    """
+
+    def __init__(self, namespace: str, dt: float, gravity: float) -> None:
+        self.topics = Topics(namespace)
+        self.dt, self.gravity = dt, gravity
+        self.dt_ns = stamp_ns(1, dt)
+        base = self.topics.base_frame
+        self.streams = [(s, cdr_layout(s, base)) for s in STREAMS.recorded(graph=False)
+                        if s.per_tick]
+        self._vw_prev: np.ndarray | None = None  # world velocity of the tick before the block
+        self._convert: dict[str, Callable[[np.ndarray, np.ndarray], np.ndarray]] = {
+            "": lambda v, rows: v,
+            "xyzw": lambda v, rows: v[:, [1, 2, 3, 0]],
+            "firmware_angles": _firmware_angles,
+            "setpoint_xyz": lambda v, rows: v[:, 0:3],
+            "setpoint_yaw": _setpoint_yaw,
+            "specific_force": self._specific_force,
+        }
+        assert set(self._convert) == set(CONVERSIONS)
+
+    def _specific_force(self, vw: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        return imu_specific_force_many(rows["quaternion"], vw, self._vw_prev, self.dt,
+                                       self.gravity)
+
+    def encode(self, rows: np.ndarray) -> list[tuple[Stream, np.ndarray, np.ndarray]]:
+        """``(stream, t_ns, (N, size) uint8)`` per stream, in recording order."""
+        out = []
+        if not len(rows):
+            return out
+        pos_rows: np.ndarray | None = None
+        for stream, layout in self.streams:
+            block = rows
+            if stream.rate == POSITION_TICK:
+                if pos_rows is None:
+                    pos_rows = rows[rows["position_tick"]]
+                block = pos_rows
+                if not len(block):
+                    continue
+            t = block["k"].astype(np.int64) * self.dt_ns
+            sec, nsec = cdr.split_stamp(t)
+            records, data = layout.new_batch(len(block))
+            if "sec" in layout.offsets:
+                records["sec"] = sec
+                records["nanosec"] = nsec
+            for f in stream.fields:
+                values = block[f.name]
+                if values.ndim == 1:
+                    values = values[:, None]
+                records[f.slot] = self._convert[f.convert](values, block)
+            out.append((stream, t, data))
+        self._vw_prev = rows["velocity_world"][-1].copy()  # Δv of the next block's first tick
+        return out
+
+
+def _firmware_angles(v: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    out = v * _RAD
+    out[:, 1] *= -1.0  # legacy (nose-up) pitch → standard ZYX pitch
+    return out
+
+
+def _setpoint_yaw(v: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    quats = np.array([euler_to_quat(0.0, 0.0, y * _RAD) for y in v[:, 3]])
+    return quats[:, [1, 2, 3, 0]]
+
+
 class TickLog:
-    """Collects the messages of every tick and writes them to a bag in blocks."""
+    """Collects one telemetry record per tick and writes them to a bag in blocks.
+
+    Two ways in, the same bag out: :meth:`tick` (one record from the values of a Python
+    loop) and :meth:`write_rows` (a block of records a compiled kernel produced). A
+    ``flight_status`` change is :meth:`status`, called after its tick's record is in.
+    """
 
     def __init__(self, out: Path, cfg: RunConfig, plan: FlightPlan, namespace: str = "cf1"):
         self.topics = Topics(namespace)
@@ -71,43 +194,58 @@ class TickLog:
         self.path = Path(out)
         self.ids = {name: self.writer.add_topic(name, msgtype)
                     for name, msgtype in self.topics.all().items()}
-        self._buf = bytearray(FLUSH_TICKS * _ROW_BYTES)
-        self._vw_prev: np.ndarray | None = None  # world velocity of the tick before the block
-        self._clear()
+        self.encoder = BlockEncoder(namespace, cfg.vehicle.dt, cfg.vehicle.gravity)
+        self._buf = bytearray(FLUSH_TICKS * TELEMETRY.itemsize)
+        self.rows = np.frombuffer(self._buf, TELEMETRY)  # the block being filled
+        self._n = 0  # records in self.rows
         self._closed = False
         self.writer.write(self.ids[self.topics.run_record], 0,
                           cdr.encode_run_record(**run_record_fields(cfg, plan, "start")))
 
-    def _clear(self) -> None:
-        self.k: list[int] = []
-        self._off = 0  # bytes used in self._buf
-        self.kp: list[int] = []
-        self.pos_rows: list[float] = []  # setpoint (4) + velocity setpoint (3) per position tick
+    def tick(self, k: int, position_tick: bool, **values: Any) -> None:
+        """Append tick ``k``'s record: one keyword per :data:`TELEMETRY` field.
 
-    def tick(self, k: int, position: Vec3, linear: Vec3, quaternion: Quat, omega: Vec3,
-             velocity_world: Vec3, rotor_speed: Any, rotor_thrust: Any, est: OdomFields,
-             pwm: tuple[int, int, int, int], setpoint: tuple[float, float, float, float] | None,
-             velocity_sp: Any, attitude_sp: Any, rate_sp: Any) -> None:
-        """Append one tick's values (``setpoint``/``velocity_sp`` on position ticks only).
-
-        ``linear`` is ground_truth/odom's body twist, ``velocity_world`` the world velocity
-        the sensors recovered from it (``Sensors.velocity_world``). Only what the loop already
-        holds is stored; what can be derived from it (IMU specific force, unit conversions) is
-        computed vectorised at flush with the same operations a node uses per message, so the
-        values are bit-identical.
+        A sequence for a field of width > 1, a float otherwise; ``None`` (recorded as NaN)
+        where a value does not exist yet — the setpoint before the first position tick —
+        or is not recorded on this tick (``setpoint``/``velocity_setpoint`` off position
+        ticks). ``linear`` is ground_truth/odom's body twist, ``velocity_world`` the world
+        velocity the sensors recovered from it (``Sensors.velocity_world``).
         """
-        self.k.append(k)
-        # packed straight into a preallocated buffer: the cheapest way measured (≈1.6 µs for
-        # the 47 floats, vs ≈2.7 µs for lists flattened at flush)
-        _PACK(self._buf, self._off, *position, *linear, *quaternion, *omega, *velocity_world,
-              *rotor_speed, *rotor_thrust, *est.position, *est.orientation, *est.linear,
-              *est.angular, *pwm, *attitude_sp, *rate_sp)
-        self._off += _ROW_BYTES
-        if setpoint is not None:
-            self.kp.append(k)
-            self.pos_rows += (*setpoint, *velocity_sp)
-        if len(self.k) >= FLUSH_TICKS:
+        if len(values) != len(_FIELDS):
+            missing = sorted({n for n, _ in _FIELDS} ^ set(values))
+            raise TypeError(f"TickLog.tick: wrong telemetry fields: {', '.join(missing)}")
+        flat: list[Any] = [k, position_tick]
+        for name, width in _FIELDS:
+            v = values[name]
+            if v is None:
+                flat += (_NAN,) * width
+            elif width == 1:
+                flat.append(v)
+            else:
+                flat += v
+        _PACK.pack_into(self._buf, self._n * TELEMETRY.itemsize, *flat)
+        self._n += 1
+        if self._n >= FLUSH_TICKS:
             self.flush()
+
+    def write_rows(self, rows: np.ndarray) -> None:
+        """Append a block of :data:`TELEMETRY` records (consecutive ticks, any length).
+
+        Blocks are cut at the same ``FLUSH_TICKS`` boundaries as :meth:`tick`'s, so both
+        ways give the same file. Split a block at a status change: the rows up to its tick,
+        :meth:`status`, then the rest.
+        """
+        if rows.dtype != TELEMETRY:
+            raise TypeError(f"TickLog.write_rows: rows must have the TELEMETRY dtype, got "
+                            f"{rows.dtype}")
+        i = 0
+        while i < len(rows):
+            n = min(len(rows) - i, FLUSH_TICKS - self._n)
+            self.rows[self._n:self._n + n] = rows[i:i + n]
+            self._n += n
+            i += n
+            if self._n >= FLUSH_TICKS:
+                self.flush()
 
     def status(self, k: int, text: str) -> None:
         """flight_status is written as it happens (rare), after the tick's block data."""
@@ -116,51 +254,13 @@ class TickLog:
                           cdr.encode_string(text))
 
     def flush(self) -> None:
-        if not self.k:
+        if not self._n:
             return
-        T = self.topics
-        frame = T.base_frame
-        t = np.asarray(self.k, dtype=np.int64) * self.dt_ns
-        r = np.frombuffer(self._buf, np.float64, count=len(self.k) * _ROW).reshape(-1, _ROW)
-        pos, lin, quat, omega, vw = r[:, 0:3], r[:, 3:6], r[:, 6:10], r[:, 10:13], r[:, 13:16]
-        rotors = r[:, 16:24]
-        est = r[:, 24:37]
-        mot = r[:, 37:41]
-        att = r[:, 41:44] * _RAD
-        att[:, 1] *= -1.0  # legacy (nose-up) pitch → standard ZYX pitch
-        rate = r[:, 44:47] * _RAD
-        rate[:, 1] *= -1.0
         w = self.writer
-        w.write_many(self.ids[T.clock], t, cdr.encode_clock(t))
-        w.write_many(self.ids[T.ground_truth_odom], t, cdr.encode_odometry(
-            t, WORLD_FRAME, frame, position=pos, orientation=_xyzw(quat),
-            linear=lin, angular=omega))
-        w.write_many(self.ids[T.ground_truth_rotors], t, cdr.encode_joint_state(
-            t, frame, MOTOR_NAMES, velocity=rotors[:, :4], effort=rotors[:, 4:]))
-        w.write_many(self.ids[T.odom], t, cdr.encode_odometry(
-            t, WORLD_FRAME, frame, position=est[:, 0:3], orientation=_xyzw(est[:, 3:7]),
-            linear=est[:, 7:10], angular=est[:, 10:13]))
-        w.write_many(self.ids[T.imu], t, cdr.encode_imu(
-            t, frame, orientation=_xyzw(est[:, 3:7]), angular_velocity=est[:, 10:13],
-            linear_acceleration=imu_specific_force_many(quat, vw, self._vw_prev,
-                                                        self.cfg.vehicle.dt,
-                                                        self.cfg.vehicle.gravity)))
-        self._vw_prev = vw[-1].copy()  # Δv of the next block's first tick
-        if self.kp:
-            tp = np.asarray(self.kp, dtype=np.int64) * self.dt_ns
-            sp = np.asarray(self.pos_rows).reshape(-1, 7)
-            quats = np.array([euler_to_quat(0.0, 0.0, y * _RAD) for y in sp[:, 3]])
-            w.write_many(self.ids[T.cmd_position], tp, cdr.encode_pose_stamped(
-                tp, WORLD_FRAME, sp[:, 0:3], _xyzw(quats)))
-            w.write_many(self.ids[T.velocity_setpoint], tp, cdr.encode_vector3_stamped(
-                tp, WORLD_FRAME, sp[:, 4:7]))
-        w.write_many(self.ids[T.motors], t, cdr.encode_joint_state(
-            t, frame, MOTOR_NAMES, effort=mot))
-        w.write_many(self.ids[T.attitude_setpoint], t, cdr.encode_vector3_stamped(
-            t, WORLD_FRAME, att))
-        w.write_many(self.ids[T.rate_setpoint], t, cdr.encode_vector3_stamped(t, frame, rate))
+        for stream, t, data in self.encoder.encode(self.rows[:self._n]):
+            w.write_many(self.ids[stream.absolute(self.topics.namespace)], t, data)
         w.flush()
-        self._clear()
+        self._n = 0
 
     def close(self, k: int, result: dict[str, Any]) -> Path:
         """Write the remaining block, the end-of-run record and close the bag (idempotent)."""
@@ -174,7 +274,3 @@ class TickLog:
                 self._closed = True
                 self.writer.close({"crazyflie_sil.status": str(result.get("status"))})
         return self.path
-
-
-def _xyzw(wxyz: np.ndarray) -> np.ndarray:
-    return wxyz[:, [1, 2, 3, 0]]
