@@ -90,7 +90,33 @@ def _struct_format(dtype: np.dtype) -> str:
 _PACK = struct.Struct(_struct_format(TELEMETRY))
 assert _PACK.size == TELEMETRY.itemsize
 _FIELDS = telemetry_fields()
-_NAN = float("nan")
+
+
+def _make_packer(log: TickLog) -> Callable[..., None]:
+    """``tick(k, position_tick, *, <every TELEMETRY field>)`` bound to ``log``'s block.
+
+    Why generated: one ``struct`` call with every value spread in dtype order is the
+    cheapest way to pack a record, and only code that spells the fields out does that (a
+    loop over the fields costs about 40 % more per tick of the pure-Python loop). The
+    source is built from :data:`TELEMETRY`'s field names, so a new field needs no edit here.
+    """
+    args, spread = [], []
+    for name, width in _FIELDS:
+        args.append(name)
+        nan = "_NAN" if width == 1 else f"_NAN{width}"
+        spread.append(f"({name} if {name} is not None else {nan})" if width == 1
+                      else f"*({name} if {name} is not None else {nan})")
+    src = (f"def tick(k, position_tick, *, {', '.join(args)}):\n"
+           f"    _pack(_buf, log._n * _size, k, position_tick, {', '.join(spread)})\n"
+           f"    log._n += 1\n"
+           f"    if log._n >= _flush_ticks:\n"
+           f"        log.flush()\n")
+    env: dict[str, Any] = {"_pack": _PACK.pack_into, "_buf": log._buf, "log": log,
+                           "_size": TELEMETRY.itemsize, "_flush_ticks": FLUSH_TICKS,
+                           "_NAN": math.nan}
+    env.update({f"_NAN{w}": (math.nan,) * w for _, w in _FIELDS if w > 1})
+    exec(src, env)  # noqa: S102 - source built from the dtype's field names only
+    return env["tick"]
 
 
 def cdr_layout(stream: Stream, base_frame: str) -> cdr.CdrLayout:
@@ -199,34 +225,15 @@ class TickLog:
         self.rows = np.frombuffer(self._buf, TELEMETRY)  # the block being filled
         self._n = 0  # records in self.rows
         self._closed = False
+        self.tick: Callable[..., None] = _make_packer(self)
+        """``tick(k, position_tick, **fields)``: append tick ``k``'s record, one keyword per
+        :data:`TELEMETRY` field — a sequence for a field of width > 1, a float otherwise;
+        ``None`` (recorded as NaN) where a value does not exist yet (the setpoint before the
+        first position tick). ``setpoint``/``velocity_setpoint`` may hold anything off
+        position ticks. ``linear`` is ground_truth/odom's body twist, ``velocity_world`` the
+        world velocity the sensors recovered from it (``Sensors.velocity_world``)."""
         self.writer.write(self.ids[self.topics.run_record], 0,
                           cdr.encode_run_record(**run_record_fields(cfg, plan, "start")))
-
-    def tick(self, k: int, position_tick: bool, **values: Any) -> None:
-        """Append tick ``k``'s record: one keyword per :data:`TELEMETRY` field.
-
-        A sequence for a field of width > 1, a float otherwise; ``None`` (recorded as NaN)
-        where a value does not exist yet — the setpoint before the first position tick —
-        or is not recorded on this tick (``setpoint``/``velocity_setpoint`` off position
-        ticks). ``linear`` is ground_truth/odom's body twist, ``velocity_world`` the world
-        velocity the sensors recovered from it (``Sensors.velocity_world``).
-        """
-        if len(values) != len(_FIELDS):
-            missing = sorted({n for n, _ in _FIELDS} ^ set(values))
-            raise TypeError(f"TickLog.tick: wrong telemetry fields: {', '.join(missing)}")
-        flat: list[Any] = [k, position_tick]
-        for name, width in _FIELDS:
-            v = values[name]
-            if v is None:
-                flat += (_NAN,) * width
-            elif width == 1:
-                flat.append(v)
-            else:
-                flat += v
-        _PACK.pack_into(self._buf, self._n * TELEMETRY.itemsize, *flat)
-        self._n += 1
-        if self._n >= FLUSH_TICKS:
-            self.flush()
 
     def write_rows(self, rows: np.ndarray) -> None:
         """Append a block of :data:`TELEMETRY` records (consecutive ticks, any length).
