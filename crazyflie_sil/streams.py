@@ -30,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from crazyflie_sil.bag import cdr
+
 # -- message types --------------------------------------------------------------------------
 CLOCK = "rosgraph_msgs/msg/Clock"
 ODOMETRY = "nav_msgs/msg/Odometry"
@@ -271,3 +273,17 @@ def telemetry_fields() -> tuple[tuple[str, int], ...]:
         shape = TELEMETRY[name].shape
         out.append((name, shape[0] if shape else 1))
     return tuple(out)
+
+
+def cdr_layout(stream: Stream, base_frame: str) -> cdr.CdrLayout:
+    """The CDR layout of ``stream``'s messages (frames, joint names, sequence lengths)."""
+    make = cdr.LAYOUTS[stream.msgtype]
+    if stream.msgtype == ODOMETRY:
+        return make(stream.frame_id(base_frame), stream.child_frame_id(base_frame))
+    if stream.msgtype == JOINT_STATE:
+        widths = {f.slot: f.width for f in stream.fields}
+        counts = tuple(widths.get(slot, 0) for slot in ("position", "velocity", "effort"))
+        return make(stream.frame_id(base_frame), stream.joints, counts)
+    if stream.frame:
+        return make(stream.frame_id(base_frame))
+    return make()

@@ -49,6 +49,7 @@ from std_msgs.msg import String
 
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.nodes import wire
+from crazyflie_sil.streams import Stream
 
 DEFAULT_NAMESPACE = "cf1"
 USE_SIM_TIME = "use_sim_time"
@@ -207,6 +208,37 @@ class SimNode(Node):
         if writers:
             self._inputs.append((sub, writers, sub.topic_name))
         return sub
+
+    # -- the stream table's publishers and subscriptions --------------------------------
+    def in_run(self, role: str) -> bool:
+        """Whether the node ``role`` takes part in this run (the commander and the recorder
+        are optional: ``with_commander``, ``record``)."""
+        if role == "commander":
+            return bool(getattr(self, "with_commander", True))
+        if role == "recorder":
+            return bool(getattr(self, "record", True))
+        return True
+
+    def publisher_for(self, stream: Stream) -> "RawPublisher":
+        """This node's publisher of ``stream`` (a row of ``crazyflie_sil.streams``): latched,
+        or a stream publisher that waits for each of its consumers in the run (and the
+        recorder, when recording)."""
+        if stream.latched:
+            return self.latched_publisher(stream.topic)
+        need = sum(1 for r in stream.consumers if r != self.NODE_NAME and self.in_run(r))
+        record = bool(getattr(self, "record", False)) and stream.recorded
+        return self.stream_publisher(wire.msg_class(stream.msgtype), stream.topic, need, record)
+
+    def subscription_for(self, stream: Stream, callback: Callable[[Any], None],
+                         raw: bool = True) -> Any:
+        """A subscription to ``stream``: a stream input waits for its producer's writer
+        when that node is in the run; a latched one (``raw`` or typed) does not wait."""
+        cls = wire.msg_class(stream.msgtype)
+        if stream.latched:
+            return self.create_subscription(cls, stream.topic, callback, wire.LATCHED_QOS,
+                                            raw=raw)
+        return self.stream_subscription(cls, stream.topic, callback,
+                                        1 if self.in_run(stream.producer) else 0)
 
     def gate_open(self) -> bool:
         """True once both ends of every handshake are matched (then it stays True).

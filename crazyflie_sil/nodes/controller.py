@@ -17,16 +17,13 @@ t_k is used, so a scripted or hand-typed setpoint works.
 import sys
 from typing import Any
 
-from geometry_msgs.msg import PoseStamped, Vector3Stamped
-from nav_msgs.msg import Odometry
-from sensor_msgs.msg import JointState
-
 from crazyflie_sil.nodes import wire
 from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimNode, main_for
 from crazyflie_sil.nodes.params import declare, declare_common, declare_firmware, declare_plan
 from crazyflie_sil.sensing.estimator import OdomFields
 from crazyflie_sil.sim.onboard import OnboardController
 from crazyflie_sil.sim.timing import is_position_tick, stamp_ns
+from crazyflie_sil.streams import STREAMS as S
 
 
 class ControllerNode(SimNode):
@@ -44,14 +41,12 @@ class ControllerNode(SimNode):
         dt = declare(self, "vehicle.dt", 0.002, "plant tick, s (the firmware runs two "
                      "1 kHz ticks per plant tick)", lo=1e-6, hi=1.0)
         self.dt_ns = stamp_ns(1, dt)
-        r = self.record
-        self.pub_att = self.stream_publisher(Vector3Stamped, wire.ATTITUDE_SETPOINT, 0, r)
-        self.pub_rate = self.stream_publisher(Vector3Stamped, wire.RATE_SETPOINT, 0, r)
-        self.pub_vel = self.stream_publisher(Vector3Stamped, wire.VELOCITY_SETPOINT, 0, r)
-        self.pub_motors = self.stream_publisher(JointState, wire.MOTORS, 1, r)
-        self.stream_subscription(Odometry, wire.ODOM, self._on_odom)
-        self.stream_subscription(PoseStamped, wire.CMD_POSITION, self._on_setpoint,
-                                 1 if self.with_commander else 0)
+        self.pub_att = self.publisher_for(S.attitude_setpoint)
+        self.pub_rate = self.publisher_for(S.rate_setpoint)
+        self.pub_vel = self.publisher_for(S.velocity_setpoint)
+        self.pub_motors = self.publisher_for(S.motors)
+        self.subscription_for(S.odom, self._on_odom)
+        self.subscription_for(S.cmd_position, self._on_setpoint)
         self.subscribe_plant_status()
         self.announce_ready()
         self.odom_topic = self.resolve_topic_name(wire.ODOM)

@@ -30,11 +30,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from geometry_msgs.msg import PoseStamped, Vector3Stamped
-from nav_msgs.msg import Odometry
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Imu, JointState
-from std_msgs.msg import String
 
 from crazyflie_sil.bag.runrecord import encode_run_record
 from crazyflie_sil.bag.writer import BagWriter, qos_profile
@@ -45,36 +40,22 @@ from crazyflie_sil.nodes.params import declare, declare_common, declare_run_conf
 from crazyflie_sil.sim.fast import RunResult
 from crazyflie_sil.sim.recording import bag_custom_data, run_record_fields
 from crazyflie_sil.sim.timing import is_position_tick, stamp_ns
+from crazyflie_sil.streams import POSITION_TICK, STREAMS, STRING, TICK, Stream
 
 _U32 = struct.Struct("<I")
 _STREAM_QOS_TEXT = qos_profile("reliable", "volatile", "keep_all", 1000)
 _LATCHED_QOS_TEXT = qos_profile("reliable", "transient_local", "keep_last", 100)
 
-#: (relative topic, ROS type, latched) in the fast path's recording order, then the graph's own.
-RECORDED: tuple[tuple[str, Any, bool], ...] = (
-    (wire.CLOCK, Clock, False),
-    (wire.GT_ODOM, Odometry, False),
-    (wire.GT_ROTORS, JointState, False),
-    (wire.ODOM, Odometry, False),
-    (wire.IMU, Imu, False),
-    (wire.CMD_POSITION, PoseStamped, False),
-    (wire.MOTORS, JointState, False),
-    (wire.VELOCITY_SETPOINT, Vector3Stamped, False),
-    (wire.ATTITUDE_SETPOINT, Vector3Stamped, False),
-    (wire.RATE_SETPOINT, Vector3Stamped, False),
-    (wire.FLIGHT_STATUS, String, True),
-    (wire.PLANT_STATUS, String, True),
-    (wire.FLIGHT_RESULT, String, True),
-)
-_PLANT_TOPICS = (wire.CLOCK, wire.GT_ODOM, wire.GT_ROTORS)
-_PER_TICK = (wire.ODOM, wire.IMU, wire.MOTORS, wire.ATTITUDE_SETPOINT, wire.RATE_SETPOINT)
-_PER_POSITION_TICK = (wire.CMD_POSITION, wire.VELOCITY_SETPOINT)
+#: what the recorder subscribes to: every recorded stream of the graph in the table's order
+#: (the run record it writes itself goes last)
+RECORDED: tuple[Stream, ...] = tuple(s for s in STREAMS.recorded(graph=True)
+                                     if s.producer != "recorder")
+#: the counts the plant's end status implies: its own streams as published, the others one
+#: per tick or per position tick
+_PLANT_TOPICS = tuple(s.topic for s in RECORDED if s.per_tick and s.producer == "plant")
+_PER_TICK = tuple(s.topic for s in RECORDED if s.rate == TICK and s.producer != "plant")
+_PER_POSITION_TICK = tuple(s.topic for s in RECORDED if s.rate == POSITION_TICK)
 _FLUSH_SIM_NS = 500_000_000
-
-
-def _msgtype(cls: Any) -> str:
-    module = cls.__module__.split(".")[0]
-    return f"{module}/msg/{cls.__name__}"
 
 
 def _string_of(data: bytes) -> str:
@@ -109,13 +90,13 @@ class RecorderNode(SimNode):
         self._closed = False
         self.counts: dict[str, int] = {}
         self._ids: dict[str, int] = {}
-        ns_topics = {rel: self.resolve_topic_name(rel) for rel, _, _ in RECORDED}
+        ns_topics = {s.topic: self.resolve_topic_name(s.topic) for s in RECORDED}
         self.topic_names = ns_topics
-        for rel, cls, latched in RECORDED:
-            name = ns_topics[rel]
-            tid = self.writer.add_topic(name, _msgtype(cls),
-                                        _LATCHED_QOS_TEXT if latched else _STREAM_QOS_TEXT)
-            self._ids[rel] = tid
+        for s in RECORDED:
+            name = ns_topics[s.topic]
+            tid = self.writer.add_topic(name, s.msgtype,
+                                        _LATCHED_QOS_TEXT if s.latched else _STREAM_QOS_TEXT)
+            self._ids[s.topic] = tid
             self.counts[name] = 0
         self.run_record_id = self.writer.add_topic(self.resolve_topic_name(wire.RUN_RECORD),
                                                    "crazyflie_sil/msg/RunRecord",
@@ -134,14 +115,10 @@ class RecorderNode(SimNode):
         self._stop_reason = ""
         self._pending: dict[str, tuple[list[int], list[bytes]]] = {}
         self.summary: dict[str, Any] | None = None
-        commander_topics = (wire.CMD_POSITION, wire.FLIGHT_STATUS, wire.FLIGHT_RESULT)
-        for rel, cls, latched in RECORDED:
-            cb = self._json_cb(rel) if cls is String else self._stamped_cb(rel)
-            if latched:  # late matching is harmless: the writer keeps its history for us
-                self.create_subscription(cls, rel, cb, wire.LATCHED_QOS, raw=True)
-            else:
-                need = 0 if (rel in commander_topics and not self.with_commander) else 1
-                self.stream_subscription(cls, rel, cb, need)
+        for s in RECORDED:
+            # a latched one matching late is harmless: the writer keeps its history for us
+            self.subscription_for(s, self._json_cb(s.topic) if s.msgtype == STRING
+                                  else self._stamped_cb(s.topic))
         self.announce_ready()
         self.steady_timer(HOUSEKEEPING_PERIOD_S, self._housekeeping)
 

@@ -14,43 +14,50 @@ Values are packed as IEEE doubles unchanged, so a decoded field is bit-identical
 publisher computed — the determinism contract (design.md §6) depends on it.
 """
 
+import importlib
 import json
 import math
 import struct
 from collections.abc import Sequence
 from functools import cache
+from typing import Any
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from crazyflie_sil.bag import cdr
 from crazyflie_sil.model.frames import euler_to_quat
-from crazyflie_sil.topics import MOTOR_NAMES, WORLD_FRAME
+from crazyflie_sil.streams import STREAMS, Stream, cdr_layout
 
-# -- topic names, relative to the node namespace (design.md §4) -------------------------
-CLOCK = "/clock"
-GT_ODOM = "ground_truth/odom"
-GT_ROTORS = "ground_truth/rotors"
-ODOM = "odom"
-IMU = "imu"
-CMD_POSITION = "cmd_position"
-MOTORS = "motors"
-VELOCITY_SETPOINT = "controller/velocity_setpoint"
-ATTITUDE_SETPOINT = "controller/attitude_setpoint"
-RATE_SETPOINT = "controller/rate_setpoint"
-FLIGHT_STATUS = "flight_status"
-FLIGHT_RESULT = "flight_result"
-"""std_msgs/String (JSON), latched: the commander's summary (status, flight time, time per
-waypoint, reason) once the flight has ended; the recorder puts it in the end RunRecord and
-the launcher returns it. flight_status stays exactly the fast path's status stream."""
-PLANT_STATUS = "plant/status"
-"""std_msgs/String (JSON), latched: the plant's run state — ``running`` at t_0 and ``ended``
-with the last tick, the cause (complete, timeout, crashed, stalled, interrupted), a reason
-naming what went wrong, and the counts it published."""
-RUN_RECORD = "run_record"
-READY = "graph/ready"
-"""std_msgs/String (JSON ``{"role", "node"}``), latched: a node's start handshake — both ends
-of its topics are matched. The plant publishes t_0 only when every node of the run has
-announced itself. Start-up plumbing, not recorded."""
+# -- topic names, relative to the node namespace (the table: crazyflie_sil.streams) ------
+S = STREAMS
+CLOCK = S.clock.topic
+GT_ODOM = S.ground_truth_odom.topic
+GT_ROTORS = S.ground_truth_rotors.topic
+ODOM = S.odom.topic
+IMU = S.imu.topic
+CMD_POSITION = S.cmd_position.topic
+MOTORS = S.motors.topic
+VELOCITY_SETPOINT = S.velocity_setpoint.topic
+ATTITUDE_SETPOINT = S.attitude_setpoint.topic
+RATE_SETPOINT = S.rate_setpoint.topic
+FLIGHT_STATUS = S.flight_status.topic
+FLIGHT_RESULT = S.flight_result.topic
+"""The commander's summary once the flight has ended (streams.STREAMS.flight_result)."""
+PLANT_STATUS = S.plant_status.topic
+"""The plant's run state: ``running`` at t_0 and ``ended`` with the last tick, the cause
+(complete, timeout, crashed, stalled, interrupted), a reason naming what went wrong, and the
+counts it published."""
+RUN_RECORD = S.run_record.topic
+READY = S.ready.topic
+"""A node's start handshake — both ends of its topics are matched. The plant publishes t_0
+only when every node of the run has announced itself. Start-up plumbing, not recorded."""
+
+
+def msg_class(msgtype: str) -> Any:
+    """The rclpy message class of ``pkg/msg/Name`` (the stream table names types by string)."""
+    pkg, _, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
 
 DONE_STATUSES = ("complete", "crashed", "timeout")
 #: the flight status a plant's end cause means (a stalled input ends the flight as timeout)
@@ -176,23 +183,42 @@ class _Template:
 
 
 class Encoders:
-    """Raw-CDR encoders for one vehicle frame (``<ns>/base_link``); one instance per node."""
+    """Raw-CDR encoders for one vehicle frame (``<ns>/base_link``); one instance per node.
+
+    Every stream of the table has a template (:meth:`encode` packs any of them by slot
+    name); the named methods are the hot paths of the five nodes.
+    """
 
     def __init__(self, base_frame: str) -> None:
-        L = cdr.LAYOUTS
         self.base_frame = base_frame
-        self._clock = _Template(L["rosgraph_msgs/msg/Clock"]())
-        self._odom = _Template(L["nav_msgs/msg/Odometry"](WORLD_FRAME, base_frame))
-        self._rotors = _Template(L["sensor_msgs/msg/JointState"](base_frame, MOTOR_NAMES,
-                                                                 (0, 4, 4)))
-        self._motors = _Template(L["sensor_msgs/msg/JointState"](base_frame, MOTOR_NAMES,
-                                                                 (0, 0, 4)))
-        self._imu = _Template(L["sensor_msgs/msg/Imu"](base_frame))
-        self._pose = _Template(L["geometry_msgs/msg/PoseStamped"](WORLD_FRAME))
-        self._vec_world = _Template(L["geometry_msgs/msg/Vector3Stamped"](WORLD_FRAME))
-        self._vec_body = _Template(L["geometry_msgs/msg/Vector3Stamped"](base_frame))
+        self._templates: dict[str, _Template] = {}
+        self._clock = self.template(S.clock)
+        self._odom = self.template(S.ground_truth_odom)
+        self._rotors = self.template(S.ground_truth_rotors)
+        self._motors = self.template(S.motors)
+        self._imu = self.template(S.imu)
+        self._pose = self.template(S.cmd_position)
+        self._vec_world = self.template(S.velocity_setpoint)
+        self._vec_body = self.template(S.rate_setpoint)
+        assert self.template(S.odom).raw == self._odom.raw
+        assert self.template(S.attitude_setpoint).raw == self._vec_world.raw
         o = self._odom.off
         assert o["orientation"] == o["position"] + 24 and o["angular"] == o["linear"] + 24
+
+    def template(self, stream: Stream) -> _Template:
+        tpl = self._templates.get(stream.key)
+        if tpl is None:
+            tpl = self._templates[stream.key] = _Template(cdr_layout(stream, self.base_frame))
+        return tpl
+
+    def encode(self, stream: Stream, t_ns: int, **slots: Sequence[float]) -> bytes:
+        """Any per-tick stream's message: each keyword a numeric slot of its layout, packed
+        as IEEE doubles unchanged (``encode(STREAMS.thrust, t, effort=(thrust,))``)."""
+        tpl = self.template(stream)
+        buf = tpl.new(t_ns)
+        for slot, values in slots.items():
+            struct.pack_into(f"<{len(values)}d", buf, tpl.off[slot], *values)
+        return bytes(buf)
 
     def clock(self, t_ns: int) -> bytes:
         return bytes(self._clock.new(t_ns))

@@ -29,12 +29,11 @@ from crazyflie_sil.sensing.estimator import imu_specific_force_many
 from crazyflie_sil.sim.timing import stamp_ns
 from crazyflie_sil.streams import (
     CONVERSIONS,
-    JOINT_STATE,
-    ODOMETRY,
     POSITION_TICK,
     STREAMS,
     TELEMETRY,
     Stream,
+    cdr_layout,
     telemetry_fields,
 )
 from crazyflie_sil.topics import Topics
@@ -117,20 +116,6 @@ def _make_packer(log: TickLog) -> Callable[..., None]:
     env.update({f"_NAN{w}": (math.nan,) * w for _, w in _FIELDS if w > 1})
     exec(src, env)  # noqa: S102 - source built from the dtype's field names only
     return env["tick"]
-
-
-def cdr_layout(stream: Stream, base_frame: str) -> cdr.CdrLayout:
-    """The CDR layout of ``stream``'s messages (frames, joint names, sequence lengths)."""
-    make = cdr.LAYOUTS[stream.msgtype]
-    if stream.msgtype == ODOMETRY:
-        return make(stream.frame_id(base_frame), stream.child_frame_id(base_frame))
-    if stream.msgtype == JOINT_STATE:
-        widths = {f.slot: f.width for f in stream.fields}
-        counts = tuple(widths.get(slot, 0) for slot in ("position", "velocity", "effort"))
-        return make(stream.frame_id(base_frame), stream.joints, counts)
-    if stream.frame:
-        return make(stream.frame_id(base_frame))
-    return make()
 
 
 class BlockEncoder:
