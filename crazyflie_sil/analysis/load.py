@@ -17,6 +17,7 @@ z`` (the project's order, ``model/frames.py``), Odometry twist in the body frame
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 import struct
 from dataclasses import dataclass, field
@@ -28,6 +29,7 @@ import yaml
 
 from crazyflie_sil.analysis.rawbag import RawTopic, read_raw
 from crazyflie_sil.errors import ConfigError
+from crazyflie_sil.streams import STREAMS
 from crazyflie_sil.topics import (
     JOINT_STATE,
     ODOMETRY,
@@ -107,6 +109,9 @@ class FlightData:
     velocity_sp: Series | None = None         # world m/s
     attitude_sp: Series | None = None         # rad roll, pitch, yaw (ZYX)
     rate_sp: Series | None = None             # rad/s body
+    #: every vector column the stream table loads (``streams.Stream.load``) by name — the
+    #: typed ones above too, and e.g. ``thrust`` (control.thrust, PWM counts)
+    series: dict[str, Series] = field(default_factory=dict)
     status: list[StatusEvent] = field(default_factory=list)
     run_start: dict[str, Any] | None = None   # RunRecord fields + "config" (parsed YAML)
     run_end: dict[str, Any] | None = None     # RunRecord fields + "result" (parsed YAML)
@@ -271,12 +276,6 @@ def _odom(raw: RawTopic) -> OdomSeries:
                       cols["angular"])
 
 
-def _vector(raw: RawTopic, name: str) -> Series:
-    cols = decode_fixed(raw)
-    t = raw.t_ns * 1e-9
-    return Series(t, cols.get(name, np.zeros((len(t), 0))))
-
-
 def _yaw_of(q_wxyz: np.ndarray) -> np.ndarray:
     w, x, y, z = q_wxyz.T
     return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
@@ -305,10 +304,13 @@ def _find_namespace(names: set[str]) -> str:
     return "cf1"
 
 
-#: the topics the report uses (``/clock`` and ``imu`` are the bulk it does not need)
-_SUFFIXES = ("/ground_truth/odom", "/ground_truth/rotors", "/odom", "/cmd_position", "/motors",
-             "/controller/velocity_setpoint", "/controller/attitude_setpoint",
-             "/controller/rate_setpoint", "/flight_status", "/run_record")
+#: the topics the report reads (``/clock`` and ``imu`` are the bulk it does not need), from
+#: the stream table: a stream's ``load`` names the FlightData series each message slot fills
+_LOADED = tuple(s for s in STREAMS if s.load)
+_SUFFIXES = tuple("/" + s.topic.lstrip("/") for s in _LOADED)
+
+
+_TYPED_SERIES = {f.name for f in dataclasses.fields(FlightData)}
 
 
 def _wanted(topic: str) -> bool:
@@ -347,19 +349,17 @@ def load_bag(path: Path | str, arg: str = "BAG") -> FlightData:
         yaw = _yaw_of(_quat_wxyz(cols["orientation"]))
         data.setpoint = Series(raw.t_ns * 1e-9,
                                np.column_stack([cols["position"], yaw]))
-    if (raw := get(tp.motors, JOINT_STATE)) is not None:
-        data.motors = _vector(raw, "effort")
-    if (raw := get(tp.ground_truth_rotors, JOINT_STATE)) is not None:
+    for stream in _LOADED:  # the vector columns (the whole-message ones: above and below)
+        slots = [(slot, name) for slot, name in stream.load if slot != "*"]
+        if not slots or (raw := get(stream.absolute(ns), stream.msgtype)) is None:
+            continue
         cols = decode_fixed(raw)
         t = raw.t_ns * 1e-9
-        if "velocity" in cols:
-            data.rotor_speed = Series(t, cols["velocity"])
-        if "effort" in cols:
-            data.rotor_thrust = Series(t, cols["effort"])
-    for attr, name in (("velocity_sp", tp.velocity_setpoint),
-                       ("attitude_sp", tp.attitude_setpoint), ("rate_sp", tp.rate_setpoint)):
-        if (raw := get(name, VECTOR3_STAMPED)) is not None:
-            setattr(data, attr, _vector(raw, "vector"))
+        for slot, name in slots:
+            if slot in cols:
+                data.series[name] = Series(t, cols[slot])
+                if name in _TYPED_SERIES:
+                    setattr(data, name, data.series[name])
     if (raw := get(tp.flight_status, STRING)) is not None:
         import json
 

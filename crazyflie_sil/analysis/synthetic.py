@@ -5,8 +5,9 @@ the tree provide and change), and its metrics need trajectories whose answers ar
 flight here is a per-axis second-order system ``x'' = wn²(sp − x) − 2ζ·wn·x'`` driven by the
 real :class:`~crazyflie_sil.flight.commander.Commander` on the same 2 ms / 100 Hz tick grid
 as the simulator, so the run record's summary is exactly what the commander would say, and
-the bag has every topic of ``topics.py`` with the types and frames ``sim/recording.py``
-writes (pose in ``world``, twist in the body frame, PWM in ``motors`` effort, …).
+the bag is encoded from the simulator's own per-tick telemetry records
+(``streams.TELEMETRY``) by ``sim/recording.py``'s block encoder: every stream of the table,
+with its types, frames and conversions (what the synthetic flight does not model is NaN).
 """
 
 from __future__ import annotations
@@ -139,20 +140,36 @@ def write_synthetic_bag(path: Path, flight: SyntheticFlight | None = None, *,
     """
     from crazyflie_sil.bag import cdr
     from crazyflie_sil.bag.runrecord import encode_run_record
-    from crazyflie_sil.topics import MOTOR_NAMES, WORLD_FRAME, Topics
+    from crazyflie_sil.sim.recording import BlockEncoder
+    from crazyflie_sil.streams import TELEMETRY
+    from crazyflie_sil.topics import Topics
 
     f = flight or fly_synthetic()
     topics = Topics(namespace)
-    frame = topics.base_frame
-    ns = (f.t * 1e9).round().astype(np.int64)
-    ns_sp = (f.t_sp * 1e9).round().astype(np.int64)
-    xyzw = f.quat[:, [1, 2, 3, 0]]
-    lin_body = _world_to_body(f.quat, f.vel)
-    sp_quat = np.tile([0.0, 0.0, 0.0, 1.0], (len(ns_sp), 1))
+    n = len(f.t)
+    # the simulator's per-tick telemetry record, filled with what this flight knows (NaN
+    # elsewhere), so the bag holds every stream of the table encoded as the simulator does
+    rows = np.zeros(n, TELEMETRY)
+    for name in TELEMETRY.names[2:]:
+        rows[name] = np.nan
+    rows["k"] = np.arange(n)
+    rows["position_tick"] = (rows["k"] + 1) % POS_EVERY == 0
+    rows["position"], rows["quaternion"], rows["omega"] = f.pos, f.quat, f.omega
+    rows["linear"] = rows["est_linear"] = _world_to_body(f.quat, f.vel)
+    rows["velocity_world"] = f.vel
+    rows["rotor_speed"] = np.sqrt(np.maximum(f.pwm, 0.0)) * 10.0
+    rows["rotor_thrust"] = f.pwm / HOVER_PWM * 0.07
+    rows["est_position"], rows["est_angular"], rows["pwm"] = f.est_pos, f.omega, f.pwm
     rng = np.random.default_rng(1)
     est_att = f.att_sp + rng.normal(0.0, 0.0035, f.att_sp.shape)
-    est_q = _euler_to_quat(est_att[:, 0], est_att[:, 1], est_att[:, 2])[:, [1, 2, 3, 0]]
-    omega_rotor = np.sqrt(np.maximum(f.pwm, 0.0)) * 10.0
+    rows["est_orientation"] = _euler_to_quat(est_att[:, 0], est_att[:, 1], est_att[:, 2])
+    sp_rows = np.nonzero(rows["position_tick"])[0][:len(f.t_sp)]
+    rows["setpoint"][sp_rows] = np.column_stack([f.sp, np.zeros(len(f.sp))])
+    rows["velocity_setpoint"][sp_rows] = f.vel_sp
+    legacy = np.array([1.0, -1.0, 1.0])  # standard rad → the firmware's deg, legacy pitch
+    rows["attitude_setpoint"] = np.degrees(f.att_sp) * legacy
+    rows["rate_setpoint"] = np.degrees(f.omega) * legacy
+    encoder = BlockEncoder(namespace, DT, G)
     run = {"profile": "synthetic", "firmware_variant": "2021.06", "seed": 0,
            "firmware_params": dict(f.plan.gains)}
     cfg = config or {"run": run, "plan": f.plan.to_dict()}
@@ -161,46 +178,19 @@ def write_synthetic_bag(path: Path, flight: SyntheticFlight | None = None, *,
                  profile=str(cfg["run"].get("profile", "")), plan=f.plan.name,
                  seed=int(cfg["run"].get("seed", 0)),
                  config_yaml=yaml.safe_dump(cfg, sort_keys=False))
-    streams: dict[str, tuple[np.ndarray, Any]] = {
-        topics.clock: (ns, cdr.encode_clock(ns)),
-        topics.ground_truth_odom: (ns, cdr.encode_odometry(
-            ns, frame_id=WORLD_FRAME, child_frame_id=frame, position=f.pos, orientation=xyzw,
-            linear=lin_body, angular=f.omega)),
-        topics.ground_truth_rotors: (ns, cdr.encode_joint_state(
-            ns, names=MOTOR_NAMES, frame_id=frame, velocity=omega_rotor,
-            effort=f.pwm / HOVER_PWM * 0.07)),
-        topics.odom: (ns, cdr.encode_odometry(
-            ns, frame_id=WORLD_FRAME, child_frame_id=frame, position=f.est_pos,
-            orientation=est_q, linear=lin_body, angular=f.omega)),
-        topics.imu: (ns, cdr.encode_imu(
-            ns, frame_id=frame, orientation=xyzw, angular_velocity=f.omega,
-            linear_acceleration=np.tile([0.0, 0.0, G], (len(ns), 1)))),
-        topics.cmd_position: (ns_sp, cdr.encode_pose_stamped(
-            ns_sp, frame_id=WORLD_FRAME, position=f.sp, orientation=sp_quat)),
-        topics.motors: (ns, cdr.encode_joint_state(ns, names=MOTOR_NAMES, frame_id=frame,
-                                                   effort=f.pwm)),
-        topics.velocity_setpoint: (ns_sp, cdr.encode_vector3_stamped(
-            ns_sp, frame_id=WORLD_FRAME, vector=f.vel_sp)),
-        topics.attitude_setpoint: (ns, cdr.encode_vector3_stamped(
-            ns, frame_id=WORLD_FRAME, vector=f.att_sp)),
-        topics.rate_setpoint: (ns, cdr.encode_vector3_stamped(
-            ns, frame_id=frame, vector=f.omega)),
-    }
     path = Path(path)
     sink = _Sink(path, topics.all())
     try:
         sink.write(topics.run_record, 0, encode_run_record(**start))
         # blocks of 0.5 s like the simulator's TickLog, so every chunk holds every topic and
         # a cut-short file still has a consistent prefix
-        block_ns = 500_000_000
+        block = round(0.5 / DT)
         status = list(f.status)
-        for lo in range(0, int(ns[-1]) + 1, block_ns):
-            hi = lo + block_ns
-            for name, (times, rows) in streams.items():
-                sel = (times >= lo) & (times < hi)
-                if sel.any():
-                    sink.write_many(name, times[sel], rows[sel])
-            while status and round(status[0][0] * 1e9) < hi:
+        for lo in range(0, n, block):
+            for stream, times, data in encoder.encode(rows[lo:lo + block]):
+                sink.write_many(stream.absolute(namespace), times, data)
+            hi_ns = (lo + block) * round(DT * 1e9)
+            while status and round(status[0][0] * 1e9) < hi_ns:
                 ts, text = status.pop(0)
                 sink.write(topics.flight_status, round(ts * 1e9), cdr.encode_string(text))
             sink.flush()
@@ -208,7 +198,7 @@ def write_synthetic_bag(path: Path, flight: SyntheticFlight | None = None, *,
             end = dict(start, phase="end", result_yaml=yaml.safe_dump(
                 f.summary | {"reason": "" if f.summary["status"] != CRASHED else "synthetic"},
                 sort_keys=False))
-            sink.write(topics.run_record, int(ns[-1]), encode_run_record(**end))
+            sink.write(topics.run_record, (n - 1) * round(DT * 1e9), encode_run_record(**end))
     finally:
         sink.close()
     return path
