@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from crazyflie_sil import streams
 from crazyflie_sil.config import load_config
 from crazyflie_sil.flight.plan import FlightPlan, load_plan, plan_from_dict
 from crazyflie_sil.launch import node_command, run_graph
@@ -24,10 +25,9 @@ from crazyflie_sil.sim.fast import run_fast
 
 pytestmark = pytest.mark.filterwarnings("ignore:module 'sre_:DeprecationWarning")
 
-STREAMS = ["/cf1/ground_truth/odom", "/cf1/ground_truth/rotors", "/clock", "/cf1/odom",
-           "/cf1/imu", "/cf1/cmd_position", "/cf1/motors", "/cf1/controller/velocity_setpoint",
-           "/cf1/controller/attitude_setpoint", "/cf1/controller/rate_setpoint",
-           "/cf1/flight_status"]
+#: every stream the fast path records (but its run record), from the stream table
+STREAMS = [s.absolute("cf1") for s in streams.STREAMS.recorded(graph=False)
+           if s.key != "run_record"]
 GROUND_TRUTH = ["/cf1/ground_truth/odom", "/cf1/ground_truth/rotors", "/clock"]
 
 
