@@ -175,6 +175,12 @@ _TABLE = (
            (), (_f("rate_setpoint", "vector", 3, "firmware_angles"),), BASE,
            load=(("vector", "rate_sp"),),
            why="rateDesired; firmware deg/s with legacy pitch → standard rad/s"),
+    Stream("thrust", "controller/thrust", JOINT_STATE, TICK, "controller", (),
+           (_f("thrust", "effort", 1),), BASE, joints=("thrust",), load=(("effort", "thrust"),),
+           why="control.thrust, the firmware's thrust command before mixing, PWM counts as "
+               "float. JointState as for motors: stamped (a header, so it is logged at t_k "
+               "like every stream), effort in PWM counts like motors' effort; one joint "
+               "named thrust"),
     Stream("flight_status", "flight_status", STRING, ON_CHANGE, "commander", ("plant",),
            latched=True, load=(("*", "status"),),
            why="JSON {status, waypoint, of, t} on every change"),
@@ -262,7 +268,7 @@ per-tick stream, in table order: ground truth ``position``, ``quaternion`` (w, x
 ``est_position``, ``est_orientation``, ``est_linear``, ``est_angular``; ``velocity_world``
 (what the sensors recovered, for the IMU); ``setpoint`` (x, y, z, yaw_deg);
 ``velocity_setpoint``; ``pwm`` (4); ``attitude_setpoint`` and ``rate_setpoint`` (firmware
-deg, legacy pitch). float64 throughout; aligned (C struct
+deg, legacy pitch); ``thrust`` (control.thrust). float64 throughout; aligned (C struct
 layout) so a compiled kernel can fill it field by field."""
 
 

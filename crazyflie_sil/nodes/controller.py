@@ -4,9 +4,10 @@
 Tick k runs when the ``odom`` estimate stamped t_k is here and — on a position tick
 (``is_position_tick(k)``) with a commander in the run — the ``cmd_position`` stamped t_k;
 between position ticks the last setpoint is held, as on the drone. It then publishes the
-``controller/*`` stage outputs (attitude and rate setpoints every tick, the velocity
-setpoint on position ticks, converted like the fast path records them: deg → rad, legacy
-pitch → standard) and last ``motors`` stamped t_k, which releases the plant.
+``controller/*`` stage outputs (attitude and rate setpoints and the thrust command before
+mixing every tick, the velocity setpoint on position ticks, converted like the fast path
+records them: deg → rad, legacy pitch → standard) and last ``motors`` stamped t_k, which
+releases the plant.
 
 Parameters are the firmware's own names (``posCtlPid.xKp``, ``pid_rate.roll_kd``,
 ``posCtlPid.thrustBase`` …, every one of ``firmware.default_params(variant)``).
@@ -44,6 +45,7 @@ class ControllerNode(SimNode):
         self.pub_att = self.publisher_for(S.attitude_setpoint)
         self.pub_rate = self.publisher_for(S.rate_setpoint)
         self.pub_vel = self.publisher_for(S.velocity_setpoint)
+        self.pub_thrust = self.publisher_for(S.thrust)
         self.pub_motors = self.publisher_for(S.motors)
         self.subscription_for(S.odom, self._on_odom)
         self.subscription_for(S.cmd_position, self._on_setpoint)
@@ -114,6 +116,7 @@ class ControllerNode(SimNode):
             fc.attitude_setpoint)))
         self.pub_rate.send(enc.vector_body(t, wire.firmware_angles_to_ros(
             fc.rate_setpoint)))
+        self.pub_thrust.send(enc.encode(S.thrust, t, effort=(fc.thrust,)))
         self.pub_motors.send(enc.motors(t, pwm))
         self.last = k
         self._est = None

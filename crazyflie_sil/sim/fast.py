@@ -92,7 +92,7 @@ def run_fast(cfg: RunConfig, plan: FlightPlan, out: Path | str | None = None,
                          est_angular=est.angular, velocity_world=sensors.velocity_world,
                          setpoint=setpoint, velocity_setpoint=fc.velocity_setpoint,
                          pwm=pwm, attitude_setpoint=fc.attitude_setpoint,
-                         rate_setpoint=fc.rate_setpoint)
+                         rate_setpoint=fc.rate_setpoint, thrust=fc.thrust)
                 if status_changed:
                     log.status(k, commander.status_text(k * dt))
             if commander.status == COMPLETE:
