@@ -61,7 +61,7 @@ def test_telemetry_dtype_holds_every_per_tick_field():
     expected = {"position": 3, "quaternion": 4, "linear": 3, "omega": 3, "rotor_speed": 4,
                 "rotor_thrust": 4, "est_position": 3, "est_orientation": 4, "est_linear": 3,
                 "est_angular": 3, "velocity_world": 3, "setpoint": 4, "velocity_setpoint": 3,
-                "pwm": 4, "attitude_setpoint": 3, "rate_setpoint": 3}
+                "pwm": 4, "attitude_setpoint": 3, "rate_setpoint": 3, "thrust": 1}
     assert {k: widths[k] for k in expected} == expected
     assert TELEMETRY.isalignedstruct
     assert {s.rate for s in STREAMS.per_tick()} == {TICK, POSITION_TICK}
@@ -146,3 +146,26 @@ def test_block_encoder_conversions():
     for s, t, _ in out:
         expect = pos["k"] if s.rate == POSITION_TICK else rows["k"]
         np.testing.assert_array_equal(t, expect * 2_000_000)
+
+
+def test_thrust_is_recorded_and_loaded(tmp_path: Path):
+    """controller/thrust (control.thrust before mixing) from the fast path to the loader:
+    the legacy and the current mixers add ±roll/2, ±pitch/2, ±yaw in pairs that cancel, so
+    on an unsaturated tick the four PWM counts average to exactly the truncated thrust."""
+    from crazyflie_sil.analysis.load import load_bag
+    from crazyflie_sil.flight.plan import plan_from_dict
+    from crazyflie_sil.sim.fast import run_fast
+
+    plan = plan_from_dict({"name": "short", "timeout": 10.0, "gains": dict(load_plan("A").gains),
+                           "waypoints": [{"position": [0.0, 0.0, 0.3], "hold": 0.2}]})
+    for profile in ("lab4", "sysid"):
+        bag = tmp_path / profile
+        result = run_fast(load_config(profile, None, 0, None, plan.gains), plan, bag)
+        data = load_bag(bag)
+        thrust = data.series["thrust"]
+        assert thrust.v.shape == (result.ticks, 1)
+        np.testing.assert_array_equal(thrust.t, data.motors.t)
+        pwm = data.motors.v
+        flying = (pwm > 0).all(axis=1) & (pwm < 65535).all(axis=1)
+        assert flying.sum() > result.ticks // 2
+        np.testing.assert_array_equal(pwm[flying].mean(axis=1), np.floor(thrust.v[flying, 0]))
