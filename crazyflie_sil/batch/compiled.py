@@ -51,6 +51,7 @@ from crazyflie_sil.model import Plant
 from crazyflie_sil.model.motors import RPM_TO_RAD_S
 from crazyflie_sil.sensing.noise import SensorNoise
 from crazyflie_sil.sim.timing import timing
+from crazyflie_sil.streams import TELEMETRY, telemetry_fields
 
 from . import kernel as K
 from .summaries import (
@@ -78,6 +79,34 @@ _STATUS = {K.COMPLETE: "complete", K.CRASHED: "crashed", K.TIMEOUT: "timeout"}
 _NO_T = np.zeros((0, K.N_TEL))  # no telemetry
 _DEG = 180.0 / math.pi       # sim/onboard.py writes it so
 _DEG2RAD = math.pi / 180.0   # firmware/position_controller.py writes it so
+
+
+# Where each TELEMETRY field (crazyflie_sil/streams.py) sits in the kernel's rows: a field
+# added to the stream table needs its column here and its value in kernel._record.
+TELEMETRY_COLUMNS = {
+    "position": K.T_PX, "quaternion": K.T_QW, "linear": K.T_LX, "omega": K.T_WX,
+    "rotor_speed": K.T_RS1, "rotor_thrust": K.T_RT1, "est_position": K.T_EPX,
+    "est_orientation": K.T_EQW, "est_linear": K.T_ELX, "est_angular": K.T_EWX,
+    "velocity_world": K.T_VWX, "setpoint": K.T_SPX, "velocity_setpoint": K.T_VSPX,
+    "pwm": K.T_M1, "attitude_setpoint": K.T_ATT_R, "rate_setpoint": K.T_RATE_R,
+    "thrust": K.T_THRUST,
+}
+_missing = {name for name, _ in telemetry_fields()} ^ set(TELEMETRY_COLUMNS)
+if _missing:  # pragma: no cover - a developer's slip, caught at import
+    raise ImportError(f"batch.compiled: TELEMETRY fields without a kernel column (or the "
+                      f"other way round): {sorted(_missing)}")
+
+
+def telemetry_records(T: np.ndarray) -> np.ndarray:
+    """The kernel's telemetry rows ``T`` as :data:`~crazyflie_sil.streams.TELEMETRY`
+    records (what :meth:`~crazyflie_sil.sim.recording.TickLog.write_rows` takes)."""
+    rec = np.empty(len(T), TELEMETRY)
+    rec["k"] = T[:, K.T_K]
+    rec["position_tick"] = T[:, K.T_POS_TICK] != 0.0
+    for name, width in telemetry_fields():
+        col = TELEMETRY_COLUMNS[name]
+        rec[name] = T[:, col] if width == 1 else T[:, col:col + width]
+    return rec
 
 
 def default_threads(n_flights: int) -> int:

@@ -115,8 +115,8 @@ def run_fast(cfg: RunConfig, plan: FlightPlan, out: Path | str | None = None,
             return _run_kernel(cfg, plan, log)
         return _run_reference(cfg, plan, log)
     finally:
-        if log is not None and not log.closed:  # interrupted inside the kernel's flight
-            log.close(log.last_tick, {"status": "aborted"})
+        if log is not None and not log.closed:
+            log.close(0, {"status": "aborted"})
 
 
 def fly_reference(cfg: RunConfig, plan: FlightPlan, probe: MetricsProbe | None = None
@@ -134,14 +134,14 @@ def _result(summary: dict[str, Any], wall: float) -> RunResult:
 def _run_kernel(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> RunResult:
     """The flight on the compiled kernel; its telemetry rows into ``log``."""
     from crazyflie_sil.batch import kernel as K
-    from crazyflie_sil.batch.compiled import CompiledEngine
+    from crazyflie_sil.batch.compiled import CompiledEngine, telemetry_records
 
     eng = CompiledEngine(cfg, plan, [{}], [cfg.seed], threads=1)
     tm = timing(cfg.vehicle.dt)
     names = {K.WAITING: WAITING, K.FLYING: FLYING, K.COMPLETE: COMPLETE,
              K.CRASHED: CRASHED, K.TIMEOUT: TIMEOUT}
     text = Commander(plan, cfg.vehicle.dt)  # formats flight_status as the reference does
-    last = [K.WAITING, 0]
+    last = [K.WAITING, 0, 0]  # status, waypoint index, tick of the last row recorded
 
     def status_text(code: int, index: int, k: int) -> str:
         text.status, text.index = names[code], index
@@ -149,33 +149,30 @@ def _run_kernel(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> RunRes
 
     def sink(T: np.ndarray) -> None:
         assert log is not None
-        pos = T[:, K.T_POS_TICK] != 0.0
+        if not len(T):
+            return
+        rec = telemetry_records(T)
+        pos = rec["position_tick"]
         code = T[:, K.T_STATUS].astype(np.int64)
         index = T[:, K.T_INDEX].astype(np.int64)
-        cuts = []  # rows after which a flight_status message follows
-        for i in np.flatnonzero(pos).tolist():
-            if code[i] != last[0] or index[i] != last[1]:
-                cuts.append(i)
-                last[0], last[1] = int(code[i]), int(index[i])
         lo = 0
-        ends = cuts if cuts and cuts[-1] == len(T) - 1 else [*cuts, len(T) - 1]
-        for hi in ends:
-            while lo <= hi:
-                n = min(hi - lo + 1, log.space())
-                block = T[lo:lo + n]
-                p = block[:, K.T_POS_TICK] != 0.0
-                log.append_block(block[:, K.T_K], block[:, K.T_PX:K.T_RATE_Y + 1],
-                                 block[p, K.T_K], block[p, K.T_SPX:K.T_VSPZ + 1])
-                lo += n
-            if hi in cuts:
-                log.status(int(T[hi, K.T_K]), status_text(int(code[hi]), int(index[hi]),
-                                                          int(T[hi, K.T_K])))
+        for i in np.flatnonzero(pos).tolist():  # a flight_status message follows row i
+            if code[i] != last[0] or index[i] != last[1]:
+                last[0], last[1] = int(code[i]), int(index[i])
+                log.write_rows(rec[lo:i + 1])
+                k = int(rec["k"][i])
+                log.status(k, status_text(last[0], last[1], k))
+                lo = i + 1
+        log.write_rows(rec[lo:])
+        last[2] = int(rec["k"][-1])
 
     wall0 = time.perf_counter()
-    if log is None:
-        summary = eng.fly_recorded(FLUSH_TICKS, lambda T: None)
-    else:
-        summary = eng.fly_recorded(FLUSH_TICKS, sink)
+    try:
+        summary = eng.fly_recorded(FLUSH_TICKS, sink if log is not None else lambda T: None)
+    except BaseException:
+        if log is not None:  # e.g. Ctrl-C between two kernel calls: the bag is closed
+            log.close(last[2], {"status": "aborted"})
+        raise
     wall = time.perf_counter() - wall0
     result = _result(summary, wall)
     if log is not None:
@@ -222,11 +219,14 @@ def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None,
                 setpoint = commander.setpoint()
             pwm = control(k, est, setpoint)
             if log is not None:
-                log.tick(k, pos, linear, quat, omega, sensors.velocity_world, plant.rotor_speed,
-                         plant.rotor_thrust, est, pwm,
-                         setpoint if position_tick else None,
-                         fc.velocity_setpoint if position_tick else None,
-                         fc.attitude_setpoint, fc.rate_setpoint)
+                log.tick(k, position_tick, position=pos, quaternion=quat, linear=linear,
+                         omega=omega, rotor_speed=plant.rotor_speed,
+                         rotor_thrust=plant.rotor_thrust, est_position=est.position,
+                         est_orientation=est.orientation, est_linear=est.linear,
+                         est_angular=est.angular, velocity_world=sensors.velocity_world,
+                         setpoint=setpoint, velocity_setpoint=fc.velocity_setpoint,
+                         pwm=pwm, attitude_setpoint=fc.attitude_setpoint,
+                         rate_setpoint=fc.rate_setpoint, thrust=fc.thrust)
                 if status_changed:
                     log.status(k, commander.status_text(k * dt))
             if commander.status == COMPLETE:
