@@ -1,5 +1,6 @@
-"""The report's bag loader: vectorised decoding equals rosbags' per-message decoding, the fast
-indexed read equals the fallback readers, truncated files read up to the cut."""
+"""The report's bag loader over the bag layer's reader: its arrays equal rosbags'
+per-message decoding, the indexed read equals the scanner fallback and another writer's
+layout, truncated files read up to the cut."""
 
 from __future__ import annotations
 
@@ -8,11 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from crazyflie_sil.analysis import rawbag
-from crazyflie_sil.analysis.load import decode_fixed, load_bag
-from crazyflie_sil.analysis.rawbag import RawTopic, read_raw
+from crazyflie_sil.analysis.load import load_bag
 from crazyflie_sil.analysis.synthetic import fly_synthetic, plan_a, write_synthetic_bag
-from crazyflie_sil.bag import cdr
+from crazyflie_sil.bag import reader
+from crazyflie_sil.bag.reader import read_raw
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +41,7 @@ def test_decoded_fields_equal_rosbags_deserialisation(bag):
     assert complete
     store = typestore()
     odom = raws["/cf1/ground_truth/odom"]
-    cols = decode_fixed(odom)
+    cols = odom.arrays()
     for i in (0, 1234, len(odom) - 1):
         m = store.deserialize_cdr(odom.message(i), "nav_msgs/msg/Odometry")
         p, q, lin = m.pose.pose.position, m.pose.pose.orientation, m.twist.twist.linear
@@ -49,27 +49,18 @@ def test_decoded_fields_equal_rosbags_deserialisation(bag):
         assert cols["orientation"][i] == pytest.approx([q.x, q.y, q.z, q.w], abs=0)
         assert cols["linear"][i] == pytest.approx([lin.x, lin.y, lin.z], abs=0)
     motors = raws["/cf1/motors"]
-    eff = decode_fixed(motors)["effort"]
+    eff = motors.arrays()["effort"]
     m = store.deserialize_cdr(motors.message(500), "sensor_msgs/msg/JointState")
     assert list(m.effort) == eff[500].tolist() and len(m.position) == 0
-
-
-def test_mixed_layouts_in_one_topic_decode_row_by_row():
-    """Messages of other writers may change strings: each layout is walked on its own."""
-    a = cdr.vector3_stamped(1, frame_id="world", vector=[1.0, 2.0, 3.0])
-    b = cdr.vector3_stamped(2, frame_id="cf1/base_link", vector=[4.0, 5.0, 6.0])
-    c = cdr.vector3_stamped(3, frame_id="wxrld", vector=[7.0, 8.0, 9.0])  # same size as a
-    raw = RawTopic.from_list("geometry_msgs/msg/Vector3Stamped", [1, 2, 3], [a, b, c])
-    assert decode_fixed(raw)["vector"].tolist() == [[1, 2, 3], [4, 5, 6], [7, 8, 9]]
 
 
 def test_indexed_fast_path_equals_the_scanner_fallback(bag, monkeypatch):
     fast = load_bag(bag)
 
     def no_index(*_a, **_k):
-        raise rawbag._Fallback("forced")
+        raise reader._Fallback("forced")
 
-    monkeypatch.setattr(rawbag, "_read_indexed", no_index)
+    monkeypatch.setattr(reader, "_read_indexed", no_index)
     slow = load_bag(bag)
     a, b = _all_arrays(fast), _all_arrays(slow)
     for key in a:

@@ -1,14 +1,11 @@
 """Bag or real-flight CSV → :class:`FlightData`, typed arrays the metrics and figures use.
 
 Why arrays and not messages: a 60 s run holds ≈300,000 messages, and deserialising them one by
-one (≈10–50 µs each) would take longer than the whole report budget (5 s). Every message of a
-topic has the same byte layout (its strings are constant for the run), so each topic is
-decoded as one ``(N, size)`` byte matrix with a column view per field, like the encoders in
-``bag/cdr.py`` write it.
-
-Where the bytes come from is :func:`crazyflie_sil.analysis.rawbag.read_raw`, one function, so
-the reader can be switched (an indexed one-pass MCAP read; the bag layer's record scanner for
-a file cut short by SIGKILL, which has no footer and no ``metadata.yaml``; rosbags otherwise).
+one (≈10–50 µs each) would take longer than the whole report budget (5 s). The bytes and the
+arrays come from the bag layer: :func:`crazyflie_sil.bag.reader.read_raw` reads the wanted
+topics in one pass (a file cut short by SIGKILL, with no footer and no ``metadata.yaml``, is
+read up to the cut), and :meth:`~crazyflie_sil.bag.reader.RawTopic.arrays` decodes a topic
+with the same CDR layouts the encoders write. This module only maps topics to fields.
 
 Conventions of the result: times in s of simulated time (bag log time), quaternions ``w, x, y,
 z`` (the project's order, ``model/frames.py``), Odometry twist in the body frame as recorded.
@@ -26,7 +23,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from crazyflie_sil.analysis.rawbag import RawTopic, read_raw
+from crazyflie_sil.bag.cdr import decode_string
+from crazyflie_sil.bag.reader import RawTopic, read_raw
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.topics import (
     JOINT_STATE,
@@ -138,126 +136,7 @@ class FlightData:
 
 
 # ------------------------------------------------------------------------------------------
-# vectorised CDR decoding of fixed-layout topics
-
-
-class _Layout:
-    """Offsets of the numeric fields in one CDR message, found by walking its bytes.
-
-    ``checks`` are the offsets of string/sequence lengths: equal across the rows of a batch
-    means equal layout, so one walk serves every message of the same size.
-    """
-
-    def __init__(self, data: bytes) -> None:
-        self.data = data
-        self.pos = 4  # after the encapsulation header; alignment is relative to it
-        self.fields: dict[str, tuple[int, int]] = {}
-        self.checks: list[int] = []
-
-    def _align(self, n: int) -> None:
-        self.pos += (-(self.pos - 4)) % n
-
-    def u32(self) -> int:
-        self._align(4)
-        self.checks.append(self.pos)
-        (value,) = struct.unpack_from("<I", self.data, self.pos)
-        self.pos += 4
-        return value
-
-    def string(self) -> None:
-        n = self.u32()  # (not ``self.pos += self.u32()``: u32 moves pos itself)
-        self.pos += n
-
-    def header(self) -> None:
-        self._align(4)
-        self.pos += 8  # stamp sec, nanosec: times come from the log time
-        self.string()
-
-    def f8(self, name: str, count: int) -> None:
-        self._align(8)
-        self.fields[name] = (self.pos, count)
-        self.pos += 8 * count
-
-    def f8_sequence(self, name: str) -> None:
-        n = self.u32()
-        if n:  # CDR aligns the elements, and an empty sequence has none
-            self.f8(name, n)
-
-
-def _walk(msgtype: str, data: bytes) -> _Layout:
-    lay = _Layout(data)
-    if msgtype == ODOMETRY:
-        lay.header()
-        lay.string()
-        lay.f8("position", 3)
-        lay.f8("orientation", 4)
-        lay.f8("pose_covariance", 36)
-        lay.f8("linear", 3)
-        lay.f8("angular", 3)
-    elif msgtype == POSE_STAMPED:
-        lay.header()
-        lay.f8("position", 3)
-        lay.f8("orientation", 4)
-    elif msgtype == VECTOR3_STAMPED:
-        lay.header()
-        lay.f8("vector", 3)
-    elif msgtype == JOINT_STATE:
-        lay.header()
-        for _ in range(lay.u32()):
-            lay.string()
-        lay.f8_sequence("position")
-        lay.f8_sequence("velocity")
-        lay.f8_sequence("effort")
-    else:
-        msg = f"no array decoder for {msgtype}"
-        raise ValueError(msg)
-    return lay
-
-
-def decode_fixed(raw: RawTopic) -> dict[str, np.ndarray]:
-    """Decode a topic's messages into ``{field: (N, count) float64}``.
-
-    Messages are grouped by size; each group is gathered as one ``(n, size)`` byte matrix,
-    walked once and read as columns. Rows whose string/sequence lengths differ from the
-    walked one (same size by coincidence) are walked again separately, so the result is
-    right for any input.
-    """
-    n = len(raw)
-    result: dict[str, np.ndarray] = {}
-    if n == 0:
-        return result
-    for size in np.unique(raw.sizes):
-        idx = np.nonzero(raw.sizes == size)[0]
-        rows = raw.buf[raw.offsets[idx][:, None] + np.arange(size)]
-        pending = [np.arange(len(idx))]
-        while pending:
-            sel = pending.pop()
-            lay = _walk(raw.msgtype, rows[sel[0]].tobytes())
-            same = np.ones(len(sel), bool)
-            for off in lay.checks:
-                col = rows[sel, off:off + 4]
-                same &= np.all(col == col[0], axis=1)
-            if not same.all():
-                pending.append(sel[~same])
-                sel = sel[same]
-            block = rows[sel]
-            for name, (off, count) in lay.fields.items():
-                vals = np.ascontiguousarray(block[:, off:off + 8 * count]).view("<f8")
-                vals = vals.reshape(len(sel), count)
-                if name not in result:
-                    result[name] = np.full((n, count), np.nan)
-                elif result[name].shape[1] != count:
-                    width = max(count, result[name].shape[1])
-                    grown = np.full((n, width), np.nan)
-                    grown[:, :result[name].shape[1]] = result[name]
-                    result[name] = grown
-                result[name][idx[sel], :count] = vals
-    return result
-
-
-def _string_msg(data: bytes) -> str:
-    (n,) = struct.unpack_from("<I", data, 4)
-    return data[8:8 + n - 1].decode("utf-8", errors="replace")
+# topics → fields
 
 
 def _quat_wxyz(xyzw: np.ndarray) -> np.ndarray:
@@ -265,14 +144,14 @@ def _quat_wxyz(xyzw: np.ndarray) -> np.ndarray:
 
 
 def _odom(raw: RawTopic) -> OdomSeries:
-    cols = decode_fixed(raw)
+    cols = raw.arrays()
     t = raw.t_ns * 1e-9
     return OdomSeries(t, cols["position"], _quat_wxyz(cols["orientation"]), cols["linear"],
                       cols["angular"])
 
 
 def _vector(raw: RawTopic, name: str) -> Series:
-    cols = decode_fixed(raw)
+    cols = raw.arrays()
     t = raw.t_ns * 1e-9
     return Series(t, cols.get(name, np.zeros((len(t), 0))))
 
@@ -343,14 +222,14 @@ def load_bag(path: Path | str, arg: str = "BAG") -> FlightData:
     if (raw := get(tp.odom, ODOMETRY)) is not None:
         data.estimate = _odom(raw)
     if (raw := get(tp.cmd_position, POSE_STAMPED)) is not None:
-        cols = decode_fixed(raw)
+        cols = raw.arrays()
         yaw = _yaw_of(_quat_wxyz(cols["orientation"]))
         data.setpoint = Series(raw.t_ns * 1e-9,
                                np.column_stack([cols["position"], yaw]))
     if (raw := get(tp.motors, JOINT_STATE)) is not None:
         data.motors = _vector(raw, "effort")
     if (raw := get(tp.ground_truth_rotors, JOINT_STATE)) is not None:
-        cols = decode_fixed(raw)
+        cols = raw.arrays()
         t = raw.t_ns * 1e-9
         if "velocity" in cols:
             data.rotor_speed = Series(t, cols["velocity"])
@@ -364,7 +243,7 @@ def load_bag(path: Path | str, arg: str = "BAG") -> FlightData:
         import json
 
         for t_ns, msg in zip(raw.t_ns.tolist(), raw.messages(), strict=True):
-            text = _string_msg(msg)
+            text = decode_string(msg)
             try:
                 obj = json.loads(text)
             except ValueError:

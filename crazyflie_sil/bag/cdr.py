@@ -1,4 +1,4 @@
-"""Vectorised CDR encoders for the stock message types the simulator records.
+"""Vectorised CDR encoders, and the one array decoder, for the stock types the simulator records.
 
 Why this exists: the fast path records ~9 messages per 2 ms tick at ≥100× real time, i.e.
 hundreds of thousands of messages per wall second. Serialising them one by one with rosbags or
@@ -20,12 +20,17 @@ Every batch encoder takes ``t_ns`` (the header stamp, int64 ns) and the constant
 and Imu's (N, 3) vectors, JointState's arrays) those are keyword-only, because a positional
 mix-up would silently record wrong data. Array arguments broadcast, so a constant covariance
 can be passed as a flat ``(36,)`` array. ``None`` for a covariance means all zeros.
+
+Decoding is the same layout read backwards (:func:`decode_arrays`): the strings and sequence
+lengths of one message name its :class:`CdrLayout` (:func:`layout_of`), every message whose
+constant bytes equal that layout's template has it, and each field is then one column of the
+stacked rows. A topic whose strings change (another writer) is simply several layouts.
 """
 
 from __future__ import annotations
 
 import struct
-from collections.abc import Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from functools import cache, lru_cache
 
 import numpy as np
@@ -36,7 +41,10 @@ from .runrecord import ENCAPSULATION_HEADER, encode_run_record
 __all__ = [
     "ENCAPSULATION_HEADER",
     "CdrLayout",
+    "Columns",
     "clock",
+    "decode_arrays",
+    "decode_string",
     "encode_clock",
     "encode_imu",
     "encode_joint_state",
@@ -47,6 +55,8 @@ __all__ = [
     "encode_vector3_stamped",
     "imu",
     "joint_state",
+    "layout_args",
+    "layout_of",
     "odometry",
     "pose_stamped",
     "split_stamp",
@@ -525,3 +535,218 @@ def pose_stamped(t_ns: int, frame_id: str, position: ArrayLike, orientation: Arr
 def vector3_stamped(t_ns: int, frame_id: str, vector: ArrayLike) -> bytes:
     """One geometry_msgs/msg/Vector3Stamped."""
     return _one(encode_vector3_stamped([t_ns], frame_id=frame_id, vector=vector))
+
+
+# --------------------------------------------------------------------------------------
+# decoding: the layouts above, read back
+
+
+class _Cursor:
+    """Walks one message's strings and counts (nothing else) to find its layout."""
+
+    def __init__(self, data: bytes | memoryview) -> None:
+        self.data = data
+        self.pos = 4  # after the encapsulation header; alignment is relative to it
+
+    def _align(self, n: int) -> None:
+        self.pos += (-(self.pos - 4)) % n
+
+    def skip(self, nbytes: int, align: int) -> None:
+        self._align(align)
+        self.pos += nbytes
+
+    def u32(self) -> int:
+        self._align(4)
+        (value,) = struct.unpack_from("<I", self.data, self.pos)
+        self.pos += 4
+        if value > len(self.data) - self.pos:  # a corrupt length must not drive a loop
+            msg = f"a length of {value} at byte {self.pos - 4} runs past the message"
+            raise ValueError(msg)
+        return value
+
+    def string(self) -> str:
+        n = self.u32()
+        raw = bytes(self.data[self.pos : self.pos + n])
+        self.pos += n
+        if not raw or raw[-1] != 0:
+            msg = f"a string ending at byte {self.pos} has no terminating NUL"
+            raise ValueError(msg)
+        return raw[:-1].decode("utf-8")
+
+
+def _header_args(c: _Cursor) -> tuple[str]:
+    c.skip(8, 4)  # stamp: sec, nanosec
+    return (c.string(),)
+
+
+def _odometry_args(c: _Cursor) -> tuple[str, str]:
+    return (*_header_args(c), c.string())
+
+
+def _joint_state_args(c: _Cursor) -> tuple[str, tuple[str, ...], tuple[int, int, int]]:
+    (frame,) = _header_args(c)
+    names = tuple(c.string() for _ in range(c.u32()))
+    counts = []
+    for _ in range(3):  # position, velocity, effort
+        k = c.u32()
+        if k:  # CDR aligns the elements, and an empty sequence has none
+            c.skip(8 * k, 8)
+        counts.append(k)
+    return frame, names, (counts[0], counts[1], counts[2])
+
+
+_LAYOUT_ARGS = {
+    "rosgraph_msgs/msg/Clock": lambda c: (),
+    "nav_msgs/msg/Odometry": _odometry_args,
+    "sensor_msgs/msg/JointState": _joint_state_args,
+    "sensor_msgs/msg/Imu": _header_args,
+    "geometry_msgs/msg/PoseStamped": _header_args,
+    "geometry_msgs/msg/Vector3Stamped": _header_args,
+}
+
+
+def layout_args(msgtype: str, data: bytes | memoryview) -> tuple:
+    """The constant strings and sequence lengths of one message: its layout's arguments
+    (``(frame_id, child_frame_id)`` for Odometry, ``(frame_id, names, counts)`` for
+    JointState, ``(frame_id,)`` for the other stamped types, ``()`` for Clock).
+
+    Raises ValueError for a type without a fixed layout or bytes that are not its CDR.
+    """
+    walk = _LAYOUT_ARGS.get(msgtype)
+    if walk is None:
+        msg = f"no array decoder for {msgtype}"
+        raise ValueError(msg)
+    if bytes(data[:2]) != ENCAPSULATION_HEADER[:2]:
+        msg = f"{msgtype}: not little-endian CDR (encapsulation {bytes(data[:4]).hex()})"
+        raise ValueError(msg)
+    try:
+        return walk(_Cursor(data))
+    except (struct.error, UnicodeDecodeError) as err:
+        msg = f"{msgtype}: malformed CDR message: {err}"
+        raise ValueError(msg) from err
+
+
+def layout_of(msgtype: str, data: bytes | memoryview) -> CdrLayout:
+    """The :class:`CdrLayout` (the encoders' own) that one message of ``msgtype`` has."""
+    return LAYOUTS[msgtype](*layout_args(msgtype, data))
+
+
+def _gather(buf: NDArray[np.uint8], offsets: NDArray[np.int64], cols: NDArray[np.int64],
+            ) -> NDArray[np.uint8]:
+    """Bytes ``cols`` of each message (``offsets``) as an ``(n, len(cols))`` matrix."""
+    return buf[offsets[:, None] + cols]
+
+
+class Columns(Mapping[str, np.ndarray]):
+    """The fields of one topic's messages, each decoded when first asked for.
+
+    Why lazy: the report reads four of Odometry's six fields, and the two covariances it
+    skips are 576 of a message's 724 bytes; gathering the bytes of every message is most of
+    the decoding cost, so only the asked-for ones are gathered.
+    """
+
+    def __init__(self, n: int, buf: NDArray[np.uint8],
+                 groups: list[tuple[NDArray[np.int64], NDArray[np.int64], CdrLayout]]) -> None:
+        self._n = n
+        self._buf = buf
+        self._groups = groups  # (message indices, their offsets, their layout)
+        self._keys = ["stamp"] if groups else []
+        for _, _, lay in groups:
+            self._keys += [k for k in lay.offsets if k not in ("sec", "nanosec", *self._keys)]
+        self._done: dict[str, np.ndarray] = {}
+
+    def __len__(self) -> int:
+        return len(self._keys)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._keys)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._keys
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self._done:
+            if name not in self._keys:
+                raise KeyError(name)
+            self._done[name] = self._stamp() if name == "stamp" else self._field(name)
+        return self._done[name]
+
+    def _stamp(self) -> NDArray[np.int64]:
+        out = np.zeros(self._n, np.int64)
+        for idx, offs, lay in self._groups:
+            at = lay.offsets["sec"]  # sec (int32) and nanosec (uint32) are adjacent
+            raw = _gather(self._buf, offs, np.arange(at, at + 8))
+            sec = raw[:, :4].copy().view("<i4")[:, 0].astype(np.int64)
+            out[idx] = sec * _NS_PER_S + raw[:, 4:].copy().view("<u4")[:, 0]
+        return out
+
+    def _field(self, name: str) -> NDArray[np.float64]:
+        parts = []
+        for idx, offs, lay in self._groups:
+            if name not in lay.offsets:
+                continue
+            sub = lay.dtype.fields[name][0]  # e.g. ('<f8', (3,))
+            count = sub.shape[0] if sub.shape else 1
+            at = lay.offsets[name]
+            raw = _gather(self._buf, offs, np.arange(at, at + sub.itemsize))
+            parts.append((idx, raw.view(sub.base).reshape(len(idx), count)))
+        if len(parts) == 1 and len(parts[0][0]) == self._n:
+            return parts[0][1].astype(np.float64, copy=False)  # one layout: rows in order
+        width = max(v.shape[1] for _, v in parts)
+        out = np.full((self._n, width), np.nan)
+        for idx, v in parts:
+            out[idx, : v.shape[1]] = v
+        return out
+
+
+def decode_arrays(
+    msgtype: str, buf: NDArray[np.uint8], offsets: ArrayLike, sizes: ArrayLike
+) -> Columns:
+    """The numeric fields of N messages of ``msgtype``: message ``i`` is
+    ``buf[offsets[i] : offsets[i] + sizes[i]]``.
+
+    A mapping of ``stamp`` (header stamp, or Clock's clock, int64 ns, (N,)) and each numeric
+    field of the type's :class:`CdrLayout` as float64 ``(N, count)`` (Odometry's twist is
+    ``linear``/``angular``); a JointState sequence empty in every message is absent. Fields
+    are decoded when first read (:class:`Columns`).
+
+    The first message not yet placed names a layout; every message whose constant bytes
+    (header, strings, counts) equal that layout's template has exactly it; the rest repeat
+    this with their own layout. Where layouts differ in a sequence's length the field is as
+    wide as the widest, NaN-padded (NaN too where a message leaves it empty). Up to 3
+    trailing padding bytes are accepted; a message that does not fit raises ValueError
+    naming the type and the message.
+    """
+    offsets = np.asarray(offsets, dtype=np.int64)
+    sizes = np.asarray(sizes, dtype=np.int64)
+    buf = np.ascontiguousarray(buf, dtype=np.uint8)
+    view = memoryview(buf)
+    n = len(offsets)
+    groups: list[tuple[NDArray[np.int64], NDArray[np.int64], CdrLayout]] = []
+    left = np.arange(n)
+    while len(left):
+        first = int(left[0])
+        o, s = int(offsets[first]), int(sizes[first])
+        lay = layout_of(msgtype, view[o : o + s])
+        fits = (sizes[left] >= lay.size) & (sizes[left] <= lay.size + 3)
+        if not fits[0]:
+            msg = f"{msgtype} message {first}: {s} bytes, its layout has {lay.size}"
+            raise ValueError(msg)
+        cand = left[fits]
+        const = np.flatnonzero(lay.const_mask)
+        same = (_gather(buf, offsets[cand], const) == lay.template[const]).all(axis=1)
+        if not same[0]:  # its own layout does not reproduce it: not CDR of this type
+            msg = f"{msgtype} message {first} is not the CDR its strings describe"
+            raise ValueError(msg)
+        idx = cand[same]
+        groups.append((idx, offsets[idx], lay))
+        placed = np.zeros(n, bool)
+        placed[idx] = True
+        left = left[~placed[left]]
+    return Columns(n, buf, groups)
+
+
+def decode_string(data: bytes | memoryview) -> str:
+    """The text of one std_msgs/msg/String (not valid UTF-8 is replaced, not raised)."""
+    (n,) = struct.unpack_from("<I", data, 4)
+    return bytes(data[8 : 8 + max(n - 1, 0)]).decode("utf-8", errors="replace")

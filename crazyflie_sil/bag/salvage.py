@@ -9,6 +9,10 @@ into a fresh file with summary, footer and ``metadata.yaml``. The caller's ``cus
 is recovered from the Metadata record the writer puts at the start of every file.
 
 In place (the default) the damaged file is kept next to the new one as ``<name>.damaged``.
+
+The scanner, :func:`scan_mcap`, is also the bag reader's fallback (``reader.read_raw``) for
+files its indexed path does not cover: cut short, compressed, or written by another writer
+(Schema/Channel records inside chunks or only in the summary).
 """
 
 from __future__ import annotations
@@ -106,8 +110,12 @@ def _decompress(data: memoryview, compression: str, size: int) -> bytes | memory
     raise SalvageError(msg)
 
 
-def _messages_in(records: memoryview) -> list[tuple[int, int, bytes]]:
-    """Parse the Message records of one chunk (raises on any inconsistency)."""
+def _messages_in(res: ScanResult, records: memoryview) -> list[tuple[int, int, bytes]]:
+    """Parse the Message records of one chunk (raises on any inconsistency).
+
+    Schema and Channel records may sit inside chunks too (rosbags' writer puts them there);
+    they are taken into ``res``.
+    """
     out = []
     pos, end = 0, len(records)
     while pos < end:
@@ -122,12 +130,18 @@ def _messages_in(records: memoryview) -> list[tuple[int, int, bytes]]:
         if op == Op.MESSAGE:
             cid, _seq, log_time, _pub = struct.unpack_from("<HIQQ", records, body)
             out.append((cid, log_time, bytes(records[body + 22 : body + length])))
+        elif op in (Op.SCHEMA, Op.CHANNEL):
+            _scan_record(res, op, records, body, body + length)
         pos = body + length
     return out
 
 
 def scan_mcap(path: str | Path) -> ScanResult:
-    """Read every complete record of an MCAP file, stopping at the first torn one."""
+    """Read every complete record of an MCAP file, stopping at the first torn one.
+
+    Channels are taken from the data section, from inside chunks, and (for a file that
+    reached DataEnd) from the summary section.
+    """
     path = Path(path)
     res = ScanResult()
     with path.open("rb") as f:
@@ -159,6 +173,7 @@ def scan_mcap(path: str | Path) -> ScanResult:
                 pos = res.good_bytes = nxt
                 if op == Op.DATA_END:
                     res.complete = True
+                    _scan_summary(res, buf, pos)
                     break
             else:
                 res.problem = "no DataEnd record: the writer never closed the file"
@@ -166,6 +181,25 @@ def scan_mcap(path: str | Path) -> ScanResult:
             buf.release()
             mm.close()
     return res
+
+
+def _scan_summary(res: ScanResult, buf: memoryview, pos: int) -> None:
+    """Schema and Channel records of the summary section, for writers that declare a
+    channel only there; the summary is optional, so any problem just ends the look."""
+    size = len(buf)
+    while size - pos >= 9:
+        op, length = struct.unpack_from("<BQ", buf, pos)
+        body, nxt = pos + 9, pos + 9 + length
+        if nxt > size or op == Op.FOOTER:
+            return
+        if op in (Op.SCHEMA, Op.CHANNEL):
+            known: dict = res.schemas if op == Op.SCHEMA else res.channels
+            if struct.unpack_from("<H", buf, body)[0] not in known:
+                try:
+                    _scan_record(res, op, buf, body, nxt)
+                except (ValueError, struct.error, UnicodeDecodeError):
+                    return
+        pos = nxt
 
 
 def _scan_record(res: ScanResult, op: int, buf: memoryview, body: int, end: int) -> None:
@@ -195,7 +229,7 @@ def _scan_record(res: ScanResult, op: int, buf: memoryview, body: int, end: int)
         if crc and zlib.crc32(records) != crc:
             msg = "chunk CRC mismatch"
             raise ValueError(msg)
-        res.messages.extend(_messages_in(records))
+        res.messages.extend(_messages_in(res, records))
         res.chunks += 1
     elif op == Op.MESSAGE:
         cid, _seq, log_time, _pub = struct.unpack_from("<HIQQ", buf, body)
