@@ -43,14 +43,14 @@ setup(
         "numba>=0.60",
         "PyYAML>=6",
         "rosbags>=0.10",
-        "mcap>=1.1",
-        "mcap-ros2-support>=0.5",
         "matplotlib>=3.7",
         "scipy>=1.10",
         *ROS_WHEELS,
     ],
-    extras_require={"test": ["pytest>=7", "ruff>=0.4", "colcon-common-extensions",
-                             "colcon-ros"]},
+    # mcap and mcap-ros2-support: the tests' independent MCAP reader (the package reads its
+    # bags with its own reader in crazyflie_sil/bag/reader.py)
+    extras_require={"test": ["pytest>=7", "ruff>=0.4", "mcap>=1.1", "mcap-ros2-support>=0.5",
+                             "colcon-common-extensions", "colcon-ros"]},
     zip_safe=True,
     maintainer="crazyflie_sil maintainers",
     maintainer_email="maintainers@example.com",

@@ -621,14 +621,15 @@ def layout_args(msgtype: str, data: bytes | memoryview) -> tuple:
         raise ValueError(msg)
     try:
         return walk(_Cursor(data))
-    except (struct.error, UnicodeDecodeError) as err:
+    except (struct.error, ValueError) as err:  # UnicodeDecodeError is a ValueError
         msg = f"{msgtype}: malformed CDR message: {err}"
         raise ValueError(msg) from err
 
 
 def layout_of(msgtype: str, data: bytes | memoryview) -> CdrLayout:
     """The :class:`CdrLayout` (the encoders' own) that one message of ``msgtype`` has."""
-    return LAYOUTS[msgtype](*layout_args(msgtype, data))
+    args = layout_args(msgtype, data)  # (raises for a type without a layout)
+    return LAYOUTS[msgtype](*args)
 
 
 def _gather(buf: NDArray[np.uint8], offsets: NDArray[np.int64], cols: NDArray[np.int64],
