@@ -25,7 +25,7 @@ readable after the definitions change).
 from __future__ import annotations
 
 import struct
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -67,7 +67,7 @@ class RawTopic:
     def messages(self) -> list[bytes]:
         return [self.message(i) for i in range(len(self))]
 
-    def arrays(self) -> dict[str, np.ndarray]:
+    def arrays(self) -> Mapping[str, np.ndarray]:
         """The numeric fields as arrays (:func:`~crazyflie_sil.bag.cdr.decode_arrays`)."""
         if not len(self):
             return {}
