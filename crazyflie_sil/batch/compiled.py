@@ -97,15 +97,29 @@ if _missing:  # pragma: no cover - a developer's slip, caught at import
                       f"other way round): {sorted(_missing)}")
 
 
+def _gather() -> tuple[int, np.ndarray]:
+    """TELEMETRY's float fields are consecutive float64s from a fixed offset: (that offset in
+    float64s, the kernel column of each), so a block converts in one gather."""
+    first = TELEMETRY.fields[telemetry_fields()[0][0]][1]
+    assert first % 8 == 0 and TELEMETRY.itemsize % 8 == 0
+    cols = []
+    for name, width in telemetry_fields():
+        assert TELEMETRY.fields[name][1] == first + 8 * len(cols)  # no padding between
+        cols += range(TELEMETRY_COLUMNS[name], TELEMETRY_COLUMNS[name] + width)
+    assert first + 8 * len(cols) == TELEMETRY.itemsize
+    return first // 8, np.array(cols)
+
+
+_FLOATS_AT, _GATHER = _gather()
+
+
 def telemetry_records(T: np.ndarray) -> np.ndarray:
     """The kernel's telemetry rows ``T`` as :data:`~crazyflie_sil.streams.TELEMETRY`
     records (what :meth:`~crazyflie_sil.sim.recording.TickLog.write_rows` takes)."""
     rec = np.empty(len(T), TELEMETRY)
+    rec.view(np.float64).reshape(len(T), -1)[:, _FLOATS_AT:] = T[:, _GATHER]
     rec["k"] = T[:, K.T_K]
     rec["position_tick"] = T[:, K.T_POS_TICK] != 0.0
-    for name, width in telemetry_fields():
-        col = TELEMETRY_COLUMNS[name]
-        rec[name] = T[:, col] if width == 1 else T[:, col:col + width]
     return rec
 
 
@@ -380,25 +394,40 @@ class CompiledEngine:
                      sink: Callable[[np.ndarray], None]) -> dict[str, Any]:
         """Fly flight 0 alone to its end, ``ticks_per_call`` ticks per kernel call, handing
         each call's telemetry rows (``T[:, K.T_*]``, one per plant tick flown) to ``sink``;
-        return its summary. The single-drone fast path (``fly --fast``)."""
+        return its summary. The single-drone fast path (``fly --fast``).
+
+        The kernel releases the GIL, so a second thread flies the next call while ``sink``
+        records this one (two buffers; a call starts only once ``sink`` is done with the
+        buffer it fills)."""
         self._setup_block(0, 1)
-        T = np.zeros((ticks_per_call, K.N_TEL))
+        bufs = (np.zeros((ticks_per_call, K.N_TEL)), np.zeros((ticks_per_call, K.N_TEL)))
         cols = np.zeros(1, dtype=np.int64)
         white = np.zeros((1, ticks_per_call if self.noise == "numpy" else 1, 12))
         rng = np.random.Generator(np.random.PCG64(self.seeds[0]))
         args = self._kernel_args()
         iv = self.IS[0]
-        k0 = 0
-        while not iv[K.DONE]:
+
+        def call(k0: int, T: np.ndarray) -> tuple[np.ndarray, bool]:
             if self.noise == "numpy":
                 rng.standard_normal(out=white[0])
             K.fly_chunk(cols, k0, ticks_per_call, white, self.P, *args, T)
-            if iv[K.DONE]:  # the last tick recorded: the loop's end, or the one before a crash
-                last = int(iv[K.K_LOOP]) - (1 if iv[K.STATUS] == K.CRASHED else 0)
-                sink(T[:last - k0 + 1])
-            else:
-                sink(T)
-            k0 += ticks_per_call
+            if not iv[K.DONE]:
+                return T, False
+            # the last tick recorded: the loop's end, or the one before a crash
+            last = int(iv[K.K_LOOP]) - (1 if iv[K.STATUS] == K.CRASHED else 0)
+            return T[:last - k0 + 1], True
+
+        with ThreadPoolExecutor(1) as ex:
+            future = ex.submit(call, 0, bufs[0])
+            i = 0
+            while True:
+                rows, done = future.result()
+                i += 1
+                if not done:
+                    future = ex.submit(call, i * ticks_per_call, bufs[i % 2])
+                sink(rows)
+                if done:
+                    break
         return self._summary(0)
 
     def _summary(self, j: int) -> dict[str, Any]:

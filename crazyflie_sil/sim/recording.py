@@ -185,8 +185,11 @@ def _firmware_angles(v: np.ndarray, rows: np.ndarray) -> np.ndarray:
 
 
 def _setpoint_yaw(v: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    quats = np.array([euler_to_quat(0.0, 0.0, y * _RAD) for y in v[:, 3]])
-    return quats[:, [1, 2, 3, 0]]
+    """The setpoint's yaw as an x, y, z, w quaternion, ``euler_to_quat`` once per distinct
+    yaw of the block (a plan holds one or a few)."""
+    yaws, inverse = np.unique(v[:, 3], return_inverse=True)
+    quats = np.array([euler_to_quat(0.0, 0.0, y * _RAD) for y in yaws.tolist()])
+    return quats[inverse.reshape(-1)][:, [1, 2, 3, 0]]
 
 
 class TickLog:
@@ -209,6 +212,7 @@ class TickLog:
         self._buf = bytearray(FLUSH_TICKS * TELEMETRY.itemsize)
         self.rows = np.frombuffer(self._buf, TELEMETRY)  # the block being filled
         self._n = 0  # records in self.rows
+        self._status: list[tuple[int, bytes]] = []  # flight_status messages of the block
         self._closed = False
         self.tick: Callable[..., None] = _make_packer(self)
         """``tick(k, position_tick, **fields)``: append tick ``k``'s record, one keyword per
@@ -240,19 +244,22 @@ class TickLog:
                 self.flush()
 
     def status(self, k: int, text: str) -> None:
-        """flight_status is written as it happens (rare), after the tick's block data."""
-        self.flush()
-        self.writer.write(self.ids[self.topics.flight_status], k * self.dt_ns,
-                          cdr.encode_string(text))
+        """flight_status of tick ``k`` (rare), called after that tick's record is in: written
+        with the block, after its data, so it sits after tick k's messages in the file."""
+        self._status.append((k * self.dt_ns, cdr.encode_string(text)))
 
     def flush(self) -> None:
-        if not self._n:
+        if not self._n and not self._status:
             return
         w = self.writer
         for stream, t, data in self.encoder.encode(self.rows[:self._n]):
             w.write_many(self.ids[stream.absolute(self.topics.namespace)], t, data)
+        status_id = self.ids[self.topics.flight_status]
+        for t_ns, data in self._status:
+            w.write(status_id, t_ns, data)
         w.flush()
         self._n = 0
+        self._status = []
 
     @property
     def closed(self) -> bool:
