@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from crazyflie_sil.errors import ConfigError
+from crazyflie_sil.flight.status import Status
 
 
 def _default_run_dir(plan: str) -> Path:
@@ -91,7 +92,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
             metrics = make_report(bag, None, run_dir / "report")
             print(f"report: {run_dir / 'report'} ({len(metrics['figures'])} figures, "
                   f"summary.json; `crazyflie-sil report {bag}` to redo it)")
-    return 0 if result.status == "complete" else 1
+    return 0 if result.status == Status.COMPLETE else 1
 
 
 def cmd_salvage(args: argparse.Namespace) -> int:

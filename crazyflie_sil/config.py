@@ -19,6 +19,7 @@ import yaml
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.paths import config_dir, profile_path
 from crazyflie_sil.sensing.noise import NoiseParams
+from crazyflie_sil.sim.timing import timing
 
 PROFILES = ("lab4", "sysid")
 
@@ -158,6 +159,7 @@ def load_config(profile: str = "lab4", firmware_variant: str | None = None, seed
     vehicle = _build(vehicle_cls, "vehicle", params.get("vehicle") or {})
     if vehicle_over:
         vehicle = _build(vehicle_cls, "vehicle", vehicle_over, base=vehicle)
+    timing(vehicle.dt)  # the plant step every mode runs: 2 ms or 1 ms, else vehicle.dt refused
     sensing = _build(NoiseParams, "sensing", params.get("sensing") or {}, base=NoiseParams())
     if sensing_over:
         sensing = _build(NoiseParams, "sensing", sensing_over, base=sensing)

@@ -41,6 +41,7 @@ import yaml
 from crazyflie_sil.config import RunConfig
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.flight.plan import FlightPlan
+from crazyflie_sil.flight.status import Status, run_status
 from crazyflie_sil.paths import dds_profile_path
 from crazyflie_sil.sim.fast import RunResult
 
@@ -95,14 +96,7 @@ def _summary(end: dict[str, Any] | None, result: dict[str, Any] | None, dt: floa
              out: Path | None, extra: dict[str, Any]) -> RunResult:
     end = end or {}
     k = int(end.get("tick", 0))
-    if result:
-        status = str(result.get("status"))
-    elif end:
-        from crazyflie_sil.nodes.wire import STATUS_OF_CAUSE
-
-        status = STATUS_OF_CAUSE.get(str(end.get("cause")), str(end.get("cause")))
-    else:
-        status = "aborted"
+    status = run_status(result, end)
     reason = str((result or {}).get("reason") or end.get("reason") or extra.get("error", ""))
     return RunResult(status=status, flight_time=(result or {}).get("flight_time"),
                      waypoints=list((result or {}).get("waypoints") or []), ticks=k + 1,
@@ -144,7 +138,7 @@ def run_graph(cfg: RunConfig, plan: FlightPlan, out: Path | None, mode: str = "m
         logs = Path(log_dir) if log_dir is not None else work / "logs"
         result = _run_multiprocess(cfg, out, params_file, ns, executor, dds, domain_id,
                                    timeout_s, startup_timeout_s, logs, on_started)
-        keep = log_dir is None and result.status != "complete"  # keep the logs of a failure
+        keep = log_dir is None and result.status != Status.COMPLETE  # keep a failure's logs
         return result
     except GraphError:
         keep = log_dir is None
@@ -224,7 +218,7 @@ def _run_inprocess(cfg: RunConfig, out: Path | None, params_file: Path, ns: str,
     result = _summary(reports["plant"].get("end"), reports["commander"].get("result"),
                       cfg.vehicle.dt, out, extra)
     if interrupted:
-        result.status, result.reason = "interrupted", f"{interrupted} received"
+        result.status, result.reason = Status.INTERRUPTED.value, f"{interrupted} received"
     return result
 
 
@@ -329,7 +323,7 @@ def _run_multiprocess(cfg: RunConfig, out: Path | None, params_file: Path, ns: s
     commander = reports.get("commander") or {}
     result = _summary(plant.get("end"), commander.get("result"), cfg.vehicle.dt, out, extra)
     if interrupted:
-        result.status, result.reason = "interrupted", f"{interrupted} received"
+        result.status, result.reason = Status.INTERRUPTED.value, f"{interrupted} received"
     return result
 
 

@@ -30,6 +30,9 @@ from typing import Any
 
 import numpy as np
 
+from crazyflie_sil.flight.status import Status
+
+COMPLETE, INCOMPLETE = Status.COMPLETE.value, Status.INCOMPLETE.value  # replay statuses
 TOLERANCE = 0.05      # m, the waypoint ball (design.md §6)
 MIN_STEP = 0.1        # m, smallest per-axis step that gets overshoot/rise/settling metrics
 PWM_MAX = 65535.0
@@ -220,7 +223,7 @@ def replay_waypoints(t: np.ndarray, pos: np.ndarray,
     rows = [_wp_row(i, p, float(h)) for i, (p, h) in enumerate(waypoints)]
     n = len(rows)
     if n == 0 or len(t) == 0:
-        return {"status": "incomplete", "flight_time": None, "t_first": None, "t_end": None,
+        return {"status": INCOMPLETE, "flight_time": None, "t_first": None, "t_end": None,
                 "waypoints": finish_waypoints(rows)}
     tol2 = tol * tol
     targets = np.array([r["position"] for r in rows])
@@ -258,7 +261,7 @@ def replay_waypoints(t: np.ndarray, pos: np.ndarray,
     if t_end is None and idx < n:
         rows[idx]["restarts"] = max(rows[idx]["_entries"] - 1, 0)
     t_first = float(t[0])
-    return {"status": "complete" if t_end is not None else "incomplete",
+    return {"status": COMPLETE if t_end is not None else INCOMPLETE,
             "flight_time": _r(t_end - t_first) if t_end is not None else None,
             "t_first": t_first, "t_end": t_end, "waypoints": finish_waypoints(rows)}
 
@@ -289,7 +292,7 @@ def waypoints_from_setpoints(t_sp: np.ndarray, sp: np.ndarray, t_est: np.ndarray
     t_first = segs[0].t0 if segs else None
     t_end = last_done if segs else None
     complete = t_end is not None
-    return {"status": "complete" if complete else "incomplete",
+    return {"status": COMPLETE if complete else INCOMPLETE,
             "flight_time": _r(t_end - t_first) if complete and t_first is not None else None,
             "t_first": t_first, "t_end": t_end, "waypoints": finish_waypoints(rows)}
 

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from crazyflie_sil.errors import ConfigError
+from crazyflie_sil.flight.status import Status
 
 __all__ = ["add_report_parser", "cmd_report", "format_report", "make_report"]
 
@@ -179,7 +180,7 @@ def cmd_report(args: argparse.Namespace, out: TextIO | None = None) -> int:
     timed out (as ``fly``); bad input raises ConfigError (the CLI's exit code 2)."""
     m = make_report(args.bag, args.compare, args.out)
     print(format_report(m), file=out or sys.stdout)
-    return 1 if m["status"] in ("crashed", "timeout", "aborted") else 0
+    return 1 if m["status"] in (Status.CRASHED, Status.TIMEOUT, Status.ABORTED) else 0
 
 
 def add_report_parser(subparsers: Any) -> argparse.ArgumentParser:

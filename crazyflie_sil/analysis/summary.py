@@ -15,8 +15,11 @@ import numpy as np
 
 from crazyflie_sil.analysis import metrics as M
 from crazyflie_sil.analysis.load import FlightData
+from crazyflie_sil.flight.status import FLIGHT_ENDS, Status
 
-TERMINAL = ("complete", "crashed", "timeout", "aborted")
+TERMINAL = (*FLIGHT_ENDS, Status.ABORTED)
+"""The recorded statuses that end a flight or a run (an interrupted run's bag keeps its
+last flight status instead)."""
 POSITION_RATE = 100.0  # Hz, the commander's rate (design.md §4)
 
 
@@ -85,15 +88,15 @@ def waypoint_timing(data: FlightData) -> dict[str, Any]:
         out = M.replay_waypoints(ts, est, wps, tol)
         source = "recomputed"
     elif data.setpoint is not None and len(data.setpoint) and data.estimate is not None:
-        done = last.t if last is not None and last.status == "complete" else None
+        done = last.t if last is not None and last.status == Status.COMPLETE else None
         out = M.waypoints_from_setpoints(data.setpoint.t, data.setpoint.v, data.estimate.t,
                                          data.estimate.position, last_done=done)
         source = "setpoints"
     else:
-        return {"source": "none", "status": "unknown", "flight_time": None, "reason": "",
+        return {"source": "none", "status": Status.UNKNOWN.value, "flight_time": None, "reason": "",
                 "t_first": None, "t_end": None, "waypoints": []}
     status = out["status"]
-    if status != "complete" and last is not None and last.status in TERMINAL:
+    if status != Status.COMPLETE and last is not None and last.status in TERMINAL:
         status = last.status
     t_end = out["t_end"]
     if t_end is None and last is not None and last.status in TERMINAL:
@@ -186,4 +189,4 @@ def _incomplete_status(data: FlightData, status: str) -> str:
     """A bag without its end record: keep a terminal status seen in it, else 'incomplete'."""
     if status in TERMINAL:
         return status
-    return "incomplete"
+    return Status.INCOMPLETE.value

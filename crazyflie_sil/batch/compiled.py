@@ -47,6 +47,7 @@ from crazyflie_sil.firmware.controller import GYRO_LPF_SAMPLE_RATE
 from crazyflie_sil.firmware.lpf2p import Lpf2p
 from crazyflie_sil.firmware.position_controller import make_position_controller
 from crazyflie_sil.flight.plan import FlightPlan
+from crazyflie_sil.flight.status import FLIGHT_ENDS, timeout_reason
 from crazyflie_sil.model import Plant
 from crazyflie_sil.sensing.noise import SensorNoise
 
@@ -72,7 +73,7 @@ CHUNK = 512
 """``noise="numpy"``: ticks of normals drawn per flight at a time (48 KB)."""
 NOISE_SOURCES = ("kernel", "numpy")
 
-_STATUS = {K.COMPLETE: "complete", K.CRASHED: "crashed", K.TIMEOUT: "timeout"}
+_STATUS = {s.code: s.value for s in FLIGHT_ENDS}  # the kernel's end codes → status text
 _DEG = 180.0 / math.pi       # sim/onboard.py writes it so
 _DEG2RAD = math.pi / 180.0   # firmware/position_controller.py writes it so
 
@@ -347,7 +348,7 @@ class CompiledEngine:
         status = int(iv[K.STATUS])
         reason = ""
         if status == K.TIMEOUT:
-            reason = f"plan not complete after timeout {self.plan.timeout:g} s"
+            reason = timeout_reason(self.plan.timeout)
         elif status == K.CRASHED:
             px, py, pz = (float(v) for v in self.S[j, K.PX:K.PZ + 1])
             reason = crash_reason(int(iv[K.CRASH]), px, py, pz, self.c.bb_xy, self.c.bb_z)

@@ -76,6 +76,8 @@ from llvmlite import ir
 from numba import njit, prange, types
 from numba.extending import intrinsic
 
+from crazyflie_sil.flight.status import Status
+
 try:  # numpy's ziggurat tables, as numba's port of Generator.standard_normal uses them
     from numba.np.random._constants import fi_double as _FI
     from numba.np.random._constants import ki_double as _KI
@@ -125,8 +127,9 @@ N_PIDS, N_FIELDS = 12, 6
 L_THRUST_BASE, L_THRUST_MIN, L_ROLL_LIMIT, L_PITCH_LIMIT = range(4)
 N_LIMITS = 4
 
-# status codes (as the numpy engine's)
-WAITING, FLYING, COMPLETE, CRASHED, TIMEOUT = 0, 1, 2, 3, 4
+# status codes: the Status enum's (flight/status.py; the numba code stores integers)
+WAITING, FLYING, COMPLETE, CRASHED, TIMEOUT = (s.code for s in (
+    Status.WAITING, Status.FLYING, Status.COMPLETE, Status.CRASHED, Status.TIMEOUT))
 # crash codes (Plant._check_crash order)
 NONFINITE, TILT, BOX_X, BOX_Y, BOX_Z = 1, 2, 3, 4, 5
 

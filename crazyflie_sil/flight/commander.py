@@ -14,12 +14,11 @@ import math
 from dataclasses import dataclass, field
 
 from crazyflie_sil.flight.plan import FlightPlan
+from crazyflie_sil.flight.status import Status
 
-FLYING = "flying"
-COMPLETE = "complete"
-CRASHED = "crashed"
-TIMEOUT = "timeout"
-WAITING = "waiting"
+# the commander's states (the names its callers import)
+WAITING, FLYING = Status.WAITING, Status.FLYING
+COMPLETE, CRASHED, TIMEOUT = Status.COMPLETE, Status.CRASHED, Status.TIMEOUT
 
 
 @dataclass
@@ -46,7 +45,7 @@ class Commander:
 
     plan: FlightPlan
     dt: float = 0.002
-    status: str = WAITING
+    status: Status = WAITING
     index: int = 0
     t_first: float | None = None
     t_end: float | None = None
@@ -69,7 +68,7 @@ class Commander:
 
     @property
     def done(self) -> bool:
-        return self.status in (COMPLETE, CRASHED, TIMEOUT)
+        return self.status.ends_flight
 
     @property
     def flight_time(self) -> float | None:
@@ -120,16 +119,16 @@ class Commander:
                 return changed
             self.records[self.index].t_start = t
 
-    def end(self, tick: int, status: str) -> None:
-        """End the flight early (crash, timeout) at plant tick ``tick``."""
+    def end(self, tick: int, status: Status | str) -> None:
+        """End the flight early (crash, timeout, interrupted) at plant tick ``tick``."""
         if not self.done:
-            self.status = status
+            self.status = Status(status)
             self.t_end = tick * self.dt
 
     def status_text(self, t: float) -> str:
         """The flight_status message: compact JSON a human and a tool can both read."""
         n = len(self.records)
-        return json.dumps({"status": self.status, "waypoint": min(self.index + 1, n),
+        return json.dumps({"status": self.status.value, "waypoint": min(self.index + 1, n),
                            "of": n, "t": round(t, 6)})
 
     def summary(self) -> dict:
@@ -138,7 +137,7 @@ class Commander:
             return None if x is None or not math.isfinite(x) else round(x, 6)
 
         return {
-            "status": self.status,
+            "status": self.status.value,
             "flight_time": r(self.flight_time),
             "waypoints": [
                 {"index": rec.index + 1, "position": list(rec.position), "hold": rec.hold,

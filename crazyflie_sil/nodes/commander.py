@@ -16,11 +16,11 @@ from typing import Any
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 
-from crazyflie_sil.flight.commander import COMPLETE, TIMEOUT, Commander
+from crazyflie_sil.flight.commander import COMPLETE, Commander
+from crazyflie_sil.flight.status import Status, end_of_flight, last_tick, status_of_cause
 from crazyflie_sil.nodes import wire
 from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimNode, main_for
-from crazyflie_sil.nodes.params import declare, declare_common, declare_plan
-from crazyflie_sil.sim.timing import is_position_tick, stamp_ns
+from crazyflie_sil.nodes.params import declare_common, declare_plan, declare_timing
 
 
 class CommanderNode(SimNode):
@@ -31,11 +31,12 @@ class CommanderNode(SimNode):
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(**node_kwargs)
         self.record, _, self.timeout_s = declare_common(self)
-        self.dt = declare(self, "vehicle.dt", 0.002, "plant tick, s", lo=1e-6, hi=1.0)
+        self.timing = declare_timing(self)
+        self.dt = self.timing.dt
         self.plan = declare_plan(self)
         self.commander = Commander(self.plan, self.dt)
-        self.dt_ns = stamp_ns(1, self.dt)
-        self.max_tick = int(round(self.plan.timeout / self.dt))
+        self.dt_ns = self.timing.dt_ns
+        self.max_tick = last_tick(self.plan.timeout, self.dt)
         self.pub_status = self.latched_publisher(wire.FLIGHT_STATUS)
         self.pub_result = self.latched_publisher(wire.FLIGHT_RESULT)
         self.pub_sp = self.stream_publisher(PoseStamped, wire.CMD_POSITION, 2, self.record)
@@ -56,7 +57,7 @@ class CommanderNode(SimNode):
         if self.commander.done:
             self.last = k
             return
-        if is_position_tick(k) and not self.gate_open():
+        if self.timing.is_position_tick(k) and not self.gate_open():
             self._pending = (k, data)  # hold until the controller and plant are matched
             return
         self._tick(k, data)
@@ -64,17 +65,18 @@ class CommanderNode(SimNode):
     def _tick(self, k: int, data: bytes) -> None:
         self.last = k
         c = self.commander
-        if is_position_tick(k):
+        if self.timing.is_position_tick(k):
             _, pose, _ = wire.decode_odometry(data)
             if c.update(k, (pose[0], pose[1], pose[2])):
                 self._status(k)
             self.pub_sp.send(self.enc.pose_setpoint(k * self.dt_ns, c.setpoint()))
-        if c.status == COMPLETE:
-            self._result("")
-        elif k >= self.max_tick:
-            c.end(k, TIMEOUT)
+        end = end_of_flight(k, self.max_tick, c.status == COMPLETE, "", self.plan.timeout)
+        if end is None:
+            return
+        if not c.done:  # the timeout ends the flight here; complete was sent by update
+            c.end(k, end.status)
             self._status(k)
-            self._result(f"plan not complete after timeout {self.plan.timeout:g} s")
+        self._result(end.reason)
 
     def _status(self, k: int) -> None:
         # exactly the fast path's text (sim/fast.py records status_text unchanged)
@@ -89,7 +91,7 @@ class CommanderNode(SimNode):
         c = self.commander
         if not c.done:
             tick = int(status.get("tick", self.last))
-            c.end(tick, wire.STATUS_OF_CAUSE.get(str(status.get("cause")), TIMEOUT))
+            c.end(tick, status_of_cause(str(status.get("cause")), Status.TIMEOUT))
             self._status(tick)
             self._result(str(status.get("reason", "")))
         self.finished = True

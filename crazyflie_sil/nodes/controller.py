@@ -23,10 +23,14 @@ from sensor_msgs.msg import JointState
 
 from crazyflie_sil.nodes import wire
 from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimNode, main_for
-from crazyflie_sil.nodes.params import declare, declare_common, declare_firmware, declare_plan
+from crazyflie_sil.nodes.params import (
+    declare_common,
+    declare_firmware,
+    declare_plan,
+    declare_timing,
+)
 from crazyflie_sil.sensing.estimator import OdomFields
 from crazyflie_sil.sim.onboard import OnboardController
-from crazyflie_sil.sim.timing import is_position_tick, stamp_ns
 
 
 class ControllerNode(SimNode):
@@ -40,10 +44,10 @@ class ControllerNode(SimNode):
         plan = declare_plan(self)
         self.plan_yaw_deg = plan.yaw_deg
         self.variant, self.firmware_params, gyro = declare_firmware(self, plan)
-        self.onboard = OnboardController(self.variant, self.firmware_params, gyro)
-        dt = declare(self, "vehicle.dt", 0.002, "plant tick, s (the firmware runs two "
-                     "1 kHz ticks per plant tick)", lo=1e-6, hi=1.0)
-        self.dt_ns = stamp_ns(1, dt)
+        self.timing = declare_timing(self)
+        self.onboard = OnboardController(self.variant, self.firmware_params, gyro,
+                                         dt=self.timing.dt)
+        self.dt_ns = self.timing.dt_ns
         r = self.record
         self.pub_att = self.stream_publisher(Vector3Stamped, wire.ATTITUDE_SETPOINT, 0, r)
         self.pub_rate = self.stream_publisher(Vector3Stamped, wire.RATE_SETPOINT, 0, r)
@@ -92,7 +96,7 @@ class ControllerNode(SimNode):
         if self._est is None:
             return
         k, est = self._est
-        position_tick = is_position_tick(k)
+        position_tick = self.timing.is_position_tick(k)
         if self._setpoints:
             if self.with_commander:
                 if position_tick:
@@ -131,7 +135,7 @@ class ControllerNode(SimNode):
         if limit is not None:
             k = self.last + 1
             waiting = (self.cmd_topic if self._est is not None and self.with_commander
-                       and is_position_tick(k) else self.odom_topic)
+                       and self.timing.is_position_tick(k) else self.odom_topic)
             self.fail(f"no {waiting} stamped t={k * self.dt_ns * 1e-9:.3f} s for {limit:g} s "
                       "(wall clock)")
 

@@ -30,6 +30,7 @@ from crazyflie_sil.flight.plan import FlightPlan, load_plan
 from crazyflie_sil.model.vehicle import VehicleParams
 from crazyflie_sil.paths import profile_path
 from crazyflie_sil.sensing.noise import NoiseParams
+from crazyflie_sil.sim.timing import PLANT_DT, Timing, timing
 
 _BIG = 1e9
 
@@ -120,11 +121,20 @@ def declare_vehicle(node: Node) -> VehicleParams:
         values[f.name] = declare(node, name, default,
                                  f"{name}: see crazyflie_sil.model.vehicle (SI units)",
                                  lo=lo, hi=hi, choices=_CHOICES.get(f.name))
+    timing(values["dt"])  # 2 ms or 1 ms, else a ConfigError naming vehicle.dt
     try:
         return VehicleParams(**values)
     except ValueError as exc:
         field = str(exc).split(":", 1)[0]
         raise ConfigError(f"vehicle.{field}", str(exc).split(":", 1)[-1].strip()) from exc
+
+
+def declare_timing(node: Node) -> Timing:
+    """``vehicle.dt`` alone (the nodes that need only the rates): its :class:`Timing`."""
+    dt = declare(node, "vehicle.dt", float(lab4_defaults().get("vehicle.dt", PLANT_DT)),
+                 "plant tick, s: 0.002 (two 1 kHz firmware ticks per plant tick) or 0.001",
+                 lo=1e-6, hi=1.0)
+    return timing(dt)
 
 
 def declare_sensing(node: Node) -> NoiseParams:

@@ -33,12 +33,20 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
+from crazyflie_sil.flight.status import (
+    FLIGHT_ENDS,
+    FlightEnd,
+    Status,
+    end_of_flight,
+    last_tick,
+    timeout_reason,
+)
 from crazyflie_sil.model import Plant
 from crazyflie_sil.nodes import wire
 from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimClock, SimNode, main_for
 from crazyflie_sil.nodes.params import declare, declare_common, declare_plan, declare_vehicle
 from crazyflie_sil.sensing.estimator import truth_fields
-from crazyflie_sil.sim.timing import is_position_tick, stamp_ns
+from crazyflie_sil.sim.timing import timing
 
 WAITING, RUNNING, ENDED, REFUSED = "waiting", "running", "ended", "refused"
 EXIT_REFUSED = 3
@@ -72,9 +80,10 @@ class PlantNode(SimNode):
         self.sim_clock.drive(self)
         self.plant = Plant(vehicle)
         self.plant.reset()
+        self.timing = timing(vehicle.dt)
         self.dt = vehicle.dt
-        self.dt_ns = stamp_ns(1, vehicle.dt)
-        self.max_ticks = int(round(self.plan.timeout / vehicle.dt))
+        self.dt_ns = self.timing.dt_ns
+        self.max_ticks = last_tick(self.plan.timeout, vehicle.dt)
         r = self.record
         self.pub_clock = self.stream_publisher(Clock, wire.CLOCK, 0, r)
         self.pub_odom = self.stream_publisher(Odometry, wire.GT_ODOM, 1, r)
@@ -151,7 +160,7 @@ class PlantNode(SimNode):
 
     def _on_flight_status(self, msg: String) -> None:
         status = _parse(msg.data)
-        if status.get("status") in wire.DONE_STATUSES and self._done is None:
+        if status.get("status") in FLIGHT_ENDS and self._done is None:
             t = status.get("t", 0.0)
             tick = int(round(t / self.dt)) if isinstance(t, (int, float)) else self.k
             self._done = (str(status["status"]), tick)
@@ -162,34 +171,40 @@ class PlantNode(SimNode):
     def _advance(self) -> None:
         """Step when tick k's inputs are complete (the fast path's order after control)."""
         k = self.k
-        if self.with_commander and is_position_tick(k) and self._sp_tick < k:
+        if self.with_commander and self.timing.is_position_tick(k) and self._sp_tick < k:
             return
-        if self._done is not None and self._done[1] <= k:
-            status = self._done[0]
-            reason = (f"plan not complete after timeout {self.plan.timeout:g} s"
-                      if status == "timeout" else "")
-            self._end(status, reason)
-            return
-        if k >= self.max_ticks:
-            self._end("timeout", f"plan not complete after timeout {self.plan.timeout:g} s")
+        end = self._flight_end(k)
+        if end is not None:
+            self._end(end.status, end.reason)
             return
         pwm = self._pwm
         self._pwm = None
         try:
             self.plant.step(pwm)
         except ValueError as exc:
-            self._end("stalled", f"bad motor command on {self.motors_topic} at "
+            self._end(Status.STALLED, f"bad motor command on {self.motors_topic} at "
                       f"t={k * self.dt:.3f} s: {exc}")
             return
+        end = end_of_flight(k, self.max_ticks, False, self.plant.crashed, self.plan.timeout)
         self.k = k + 1
-        if self.plant.crashed:
-            self._end("crashed", self.plant.crashed)
+        if end is not None:
+            self._end(end.status, end.reason)
             return
         if self.rtf > 0.0:
             delay = self._wall0 + self.k * self.dt / self.rtf - time.perf_counter()
             if delay > 0.0002:
                 time.sleep(delay)
         self._publish_tick()
+
+    def _flight_end(self, k: int) -> FlightEnd | None:
+        """The end-of-flight rule after the controller answered tick ``k``: the commander's
+        status of tick ``k`` or before (complete, or its own timeout), else the plan timeout
+        (a run without a commander)."""
+        if self._done is not None and self._done[1] <= k:
+            status = Status(self._done[0])
+            return FlightEnd(status, timeout_reason(self.plan.timeout)
+                             if status == Status.TIMEOUT else "")
+        return end_of_flight(k, self.max_ticks, False, "", self.plan.timeout)
 
     def _publish_tick(self) -> None:
         t = self.k * self.dt_ns
@@ -217,7 +232,7 @@ class PlantNode(SimNode):
                 self.resends += 1
                 self._publish_tick()
             elif now - self._last_progress > self.timeout_s:
-                self._end("stalled", self._missing())
+                self._end(Status.STALLED, self._missing())
 
     def _try_start(self, now: float) -> None:
         if self.state != WAITING:
@@ -260,7 +275,7 @@ class PlantNode(SimNode):
             n = self.count_publishers(wire.MOTORS)
             who = f"{n} publisher(s)" if n else "no publisher: the controller is gone"
             hint = (f"; the controller waits for {self.cmd_topic} on this tick"
-                    if self.with_commander and is_position_tick(self.k) else "")
+                    if self.with_commander and self.timing.is_position_tick(self.k) else "")
         else:
             topic = self.cmd_topic
             n = self.count_publishers(wire.CMD_POSITION)
@@ -269,18 +284,18 @@ class PlantNode(SimNode):
         return (f"wall-clock timeout: no {topic} stamped t={t:.3f} s within "
                 f"{self.timeout_s:g} s ({who}{hint})")
 
-    def _end(self, cause: str, reason: str = "") -> None:
+    def _end(self, cause: Status, reason: str = "") -> None:
         if self.state == ENDED:
             return
         was_running = self.state == RUNNING
         self.state = ENDED
         self.wall_time = time.perf_counter() - self._wall0 if was_running else 0.0
-        status = {"state": "ended", "cause": cause, "reason": reason, "tick": self.k,
+        status = {"state": "ended", "cause": cause.value, "reason": reason, "tick": self.k,
                   "t": round(self.k * self.dt, 9), "wall_time": self.wall_time,
                   "resends": self.resends, "published": dict(self.published)}
         self.end_status = status
         self.send_json(self.pub_status, status)
-        if cause == "stalled":
+        if cause == Status.STALLED:
             self.get_logger().error(reason)
             self.exit_code = 1
         else:
@@ -290,11 +305,11 @@ class PlantNode(SimNode):
         self.finished = True
 
     def on_blocked(self, exc: Exception) -> None:
-        self._end("stalled", str(exc))
+        self._end(Status.STALLED, str(exc))
 
     def request_stop(self, reason: str) -> None:
         if self.state == RUNNING:
-            self._end("interrupted", f"{reason} received")
+            self._end(Status.INTERRUPTED, f"{reason} received")
         self.state = ENDED
         self.finished = True
 

@@ -39,12 +39,13 @@ from std_msgs.msg import String
 from crazyflie_sil.bag.runrecord import encode_run_record
 from crazyflie_sil.bag.writer import BagWriter, qos_profile
 from crazyflie_sil.errors import ConfigError
+from crazyflie_sil.flight.status import Status, run_status
 from crazyflie_sil.nodes import wire
 from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimNode, main_for
 from crazyflie_sil.nodes.params import declare, declare_common, declare_run_config
 from crazyflie_sil.sim.fast import RunResult
 from crazyflie_sil.sim.recording import bag_custom_data, run_record_fields
-from crazyflie_sil.sim.timing import is_position_tick, stamp_ns
+from crazyflie_sil.sim.timing import timing
 
 _U32 = struct.Struct("<I")
 _STREAM_QOS_TEXT = qos_profile("reliable", "volatile", "keep_all", 1000)
@@ -99,8 +100,9 @@ class RecorderNode(SimNode):
                                "plant's end before the bag is closed anyway", lo=0.0, hi=60.0)
         if not out:
             raise ConfigError("out", "the bag directory is required (-p out:=<dir>)")
-        self.dt = self.cfg.vehicle.dt
-        self.dt_ns = stamp_ns(1, self.dt)
+        self.timing = timing(self.cfg.vehicle.dt)
+        self.dt = self.timing.dt
+        self.dt_ns = self.timing.dt_ns
         self.path = Path(out)
         try:
             self.writer = BagWriter(self.path, custom_data=bag_custom_data(self.cfg, self.plan))
@@ -243,7 +245,7 @@ class RecorderNode(SimNode):
         ticks = exp[self.topic_names[wire.GT_ODOM]] - int(end.get("resends", 0))
         for rel in _PER_TICK:
             exp[self.topic_names[rel]] = ticks
-        n_pos = sum(1 for k in range(ticks) if is_position_tick(k))
+        n_pos = sum(1 for k in range(ticks) if self.timing.is_position_tick(k))
         for rel in _PER_POSITION_TICK:
             exp[self.topic_names[rel]] = n_pos
         return exp
@@ -307,12 +309,8 @@ class RecorderNode(SimNode):
         end = self.end_status or {}
         res = self.result or {}
         k = int(end.get("tick", self.latest_t // self.dt_ns))
-        if res:
-            status = str(res.get("status"))
-        elif end:
-            status = wire.STATUS_OF_CAUSE.get(str(end.get("cause")), str(end.get("cause")))
-        else:
-            status = "interrupted" if self._stop_at is not None else "aborted"
+        status = run_status(res, end, Status.INTERRUPTED if self._stop_at is not None
+                            else Status.ABORTED)
         reason = str(res.get("reason") or end.get("reason") or
                      (f"{self._stop_reason} received" if self._stop_reason else self.error))
         result = RunResult(status=status, flight_time=res.get("flight_time"),

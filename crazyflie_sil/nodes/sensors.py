@@ -14,9 +14,14 @@ from sensor_msgs.msg import Imu
 
 from crazyflie_sil.nodes import wire
 from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimNode, main_for
-from crazyflie_sil.nodes.params import declare, declare_common, declare_seed, declare_sensing
+from crazyflie_sil.nodes.params import (
+    declare,
+    declare_common,
+    declare_seed,
+    declare_sensing,
+    declare_timing,
+)
 from crazyflie_sil.sensing.estimator import Sensors
-from crazyflie_sil.sim.timing import stamp_ns
 
 
 class SensorsNode(SimNode):
@@ -29,10 +34,11 @@ class SensorsNode(SimNode):
         self.record, self.with_commander, self.timeout_s = declare_common(self)
         noise = declare_sensing(self)
         seed = declare_seed(self)
-        dt = declare(self, "vehicle.dt", 0.002, "plant tick, s", lo=1e-6, hi=1.0)
+        self.timing = declare_timing(self)
+        dt = self.timing.dt
         gravity = declare(self, "vehicle.gravity", 9.81, "gravity, m/s^2", lo=0.0, hi=100.0)
         self.sensors = Sensors(noise, seed, dt, gravity)
-        self.dt_ns = stamp_ns(1, dt)
+        self.dt_ns = self.timing.dt_ns
         r = self.record
         self.pub_odom = self.stream_publisher(Odometry, wire.ODOM,
                                               2 if self.with_commander else 1, r)

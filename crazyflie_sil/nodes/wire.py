@@ -52,11 +52,6 @@ READY = "graph/ready"
 of its topics are matched. The plant publishes t_0 only when every node of the run has
 announced itself. Start-up plumbing, not recorded."""
 
-DONE_STATUSES = ("complete", "crashed", "timeout")
-#: the flight status a plant's end cause means (a stalled input ends the flight as timeout)
-STATUS_OF_CAUSE = {"complete": "complete", "crashed": "crashed", "timeout": "timeout",
-                   "stalled": "timeout", "interrupted": "interrupted"}
-
 # -- QoS (design.md §5.5) ---------------------------------------------------------------
 #: Handshake and data topics: reliable, keep-all. A keep-all writer holds every sample until
 #: all matched readers have it, so the recorder cannot miss one (back-pressure, not loss).

@@ -16,14 +16,15 @@ from pathlib import Path
 from typing import Any
 
 from crazyflie_sil.config import RunConfig
-from crazyflie_sil.flight.commander import COMPLETE, CRASHED, TIMEOUT, Commander
+from crazyflie_sil.flight.commander import COMPLETE, Commander
 from crazyflie_sil.flight.plan import FlightPlan
+from crazyflie_sil.flight.status import Status, end_of_flight, last_tick
 from crazyflie_sil.model import Plant
 from crazyflie_sil.model.frames import rotate_inverse
 from crazyflie_sil.sensing.estimator import Sensors
 from crazyflie_sil.sim.onboard import OnboardController
 from crazyflie_sil.sim.recording import TickLog
-from crazyflie_sil.sim.timing import is_position_tick
+from crazyflie_sil.sim.timing import timing
 
 
 @dataclass
@@ -46,7 +47,7 @@ class RunResult:
 
     def to_dict(self) -> dict[str, Any]:
         return {
-            "status": self.status,
+            "status": str(self.status),
             "reason": self.reason,
             "flight_time": self.flight_time,
             "waypoints": self.waypoints,
@@ -63,16 +64,18 @@ def run_fast(cfg: RunConfig, plan: FlightPlan, out: Path | str | None = None,
     plant = Plant(cfg.vehicle)
     plant.reset()
     sensors = Sensors(cfg.sensing, cfg.seed, dt, cfg.vehicle.gravity)
-    onboard = OnboardController(cfg.firmware_variant, cfg.firmware_params, cfg.gyro_lpf_hz)
+    onboard = OnboardController(cfg.firmware_variant, cfg.firmware_params, cfg.gyro_lpf_hz,
+                                dt=dt)
     commander = Commander(plan, dt)
     log = TickLog(Path(out), cfg, plan, namespace) if (record and out is not None) else None
-    max_tick = int(round(plan.timeout / dt))
+    max_tick = last_tick(plan.timeout, dt)
     fc = onboard.fc
     setpoint = None
     reason = ""
     wall0 = time.perf_counter()
     k = 0
     measure, control, integrate = sensors.measure, onboard.step, plant.step  # hot loop
+    is_position_tick = timing(dt).is_position_tick
     try:
         while True:
             pos, quat, omega = plant.position, plant.quaternion, plant.omega
@@ -92,24 +95,24 @@ def run_fast(cfg: RunConfig, plan: FlightPlan, out: Path | str | None = None,
                          fc.attitude_setpoint, fc.rate_setpoint)
                 if status_changed:
                     log.status(k, commander.status_text(k * dt))
-            if commander.status == COMPLETE:
-                break
-            if k >= max_tick:
-                commander.end(k, TIMEOUT)
-                reason = f"plan not complete after timeout {plan.timeout:g} s"
+            end = end_of_flight(k, max_tick, commander.status == COMPLETE, "", plan.timeout)
+            if end is not None:
+                commander.end(k, end.status)
+                reason = end.reason
                 break
             integrate(pwm)
+            end = end_of_flight(k, max_tick, False, plant.crashed, plan.timeout)
             k += 1
-            if plant.crashed:
-                commander.end(k, CRASHED)
-                reason = plant.crashed
+            if end is not None:
+                commander.end(k, end.status)
+                reason = end.reason
                 break
         if log is not None and commander.status != COMPLETE:
             log.status(k, commander.status_text(k * dt))
     finally:
         wall = time.perf_counter() - wall0
         summary = commander.summary()
-        result = RunResult(status=summary["status"] if commander.done else "aborted",
+        result = RunResult(status=summary["status"] if commander.done else Status.ABORTED.value,
                            flight_time=summary["flight_time"], waypoints=summary["waypoints"],
                            ticks=k + 1, sim_time=k * dt, wall_time=wall, reason=reason)
         if log is not None:

@@ -23,7 +23,7 @@ from crazyflie_sil.config import RunConfig
 from crazyflie_sil.flight.plan import FlightPlan
 from crazyflie_sil.model.frames import Quat, Vec3, euler_to_quat
 from crazyflie_sil.sensing.estimator import OdomFields, imu_specific_force_many
-from crazyflie_sil.sim.timing import stamp_ns
+from crazyflie_sil.sim.timing import timing
 from crazyflie_sil.topics import MOTOR_NAMES, WORLD_FRAME, Topics
 
 FLUSH_TICKS = 500  # 1 s of sim time: at most that is lost on SIGKILL (design.md §6)
@@ -66,7 +66,7 @@ class TickLog:
     def __init__(self, out: Path, cfg: RunConfig, plan: FlightPlan, namespace: str = "cf1"):
         self.topics = Topics(namespace)
         self.cfg, self.plan = cfg, plan
-        self.dt_ns = stamp_ns(1, cfg.vehicle.dt)
+        self.dt_ns = timing(cfg.vehicle.dt).dt_ns
         self.writer = BagWriter(out, custom_data=bag_custom_data(cfg, plan))
         self.path = Path(out)
         self.ids = {name: self.writer.add_topic(name, msgtype)
