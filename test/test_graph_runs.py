@@ -130,6 +130,22 @@ def test_a_yaw_that_does_not_survive_the_quaternion_exactly(fast, tmp_path):
     assert stream_differences(fast(plan)[0], bag, STREAMS) == {}
 
 
+def test_inprocess_at_1ms_is_the_fast_path(tmp_path):
+    """vehicle.dt = 1 ms: the nodes run one firmware tick per plant tick and the commander
+    answers on plant ticks 9, 19, … — the fast path's streams, value for value."""
+    plan = short_plan()
+    cfg = load_config("lab4", None, 0, {"vehicle.dt": 0.001}, plan.gains)
+    ref_bag = tmp_path / "fast"
+    ref = run_fast(cfg, plan, ref_bag)
+    bag = tmp_path / "bag"
+    with private_domain() as domain:
+        result = run_graph(cfg, plan, bag, mode="inprocess", domain_id=domain)
+    assert result.status == ref.status == "complete", result.reason
+    assert (result.flight_time, result.ticks) == (ref.flight_time, ref.ticks)
+    assert stream_differences(ref_bag, bag, STREAMS) == {}
+    check_bag(bag, result)
+
+
 def test_inprocess_single_threaded_executor(fast, tmp_path):
     """SingleThreadedExecutor is slower but must give the very same streams."""
     plan = short_plan()

@@ -15,10 +15,12 @@ from crazyflie_sil.config import load_config
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.firmware import default_params
 from crazyflie_sil.flight.plan import load_plan
+from crazyflie_sil.nodes.commander import CommanderNode
 from crazyflie_sil.nodes.controller import ControllerNode
 from crazyflie_sil.nodes.params import run_params_yaml
 from crazyflie_sil.nodes.plant import PlantNode
 from crazyflie_sil.nodes.recorder import RecorderNode
+from crazyflie_sil.nodes.sensors import SensorsNode
 from crazyflie_sil.nodes.testing import private_domain, ros_context
 from crazyflie_sil.paths import profile_path
 
@@ -90,6 +92,14 @@ def test_controller_refuses_bad_values_naming_them(context, args, name):
     with pytest.raises(ConfigError) as info:
         _node(ControllerNode, context, *args)
     assert name in str(info.value)
+
+
+@pytest.mark.parametrize("cls", [PlantNode, SensorsNode, ControllerNode, CommanderNode,
+                                 RecorderNode])
+def test_every_node_refuses_a_plant_step_but_2_or_1_ms(context, tmp_path, cls):
+    with pytest.raises(ConfigError) as info:
+        _node(cls, context, "-p", "vehicle.dt:=0.0013", "-p", f"out:={tmp_path / 'bag'}")
+    assert info.value.field == "vehicle.dt"
 
 
 def test_main_exits_2_with_the_name_of_a_bad_parameter(capsys):
