@@ -154,6 +154,32 @@ def bench_odometry_encoding(batch: int, repeat: int = 50) -> float:
     return statistics.median(times)
 
 
+def bench_bulk_write(directory: Path, repeat: int = 5) -> float:
+    """Median µs per message of write_many + flush alone: 3 odometry topics and /clock, 5000
+    pre-encoded messages each. Vectorised it is ≈0.5 µs; a Python loop per message creeping
+    into write_many/flush would cost ≥ 3 µs (this was a timed test; timings live here)."""
+    t = np.arange(5000, dtype=np.int64) * TICK_NS
+    odom = cdr.encode_odometry(t, frame_id="world", child_frame_id="cf1", position=np.zeros(3),
+                               orientation=[0, 0, 0, 1], linear=np.zeros(3),
+                               angular=np.zeros(3))
+    clock = cdr.encode_clock(t)
+    times = []
+    for _ in range(repeat):
+        path = Path(tempfile.mkdtemp(dir=directory)) / "bag"
+        w = BagWriter(path)
+        ids = [w.add_topic(f"/o{i}", "nav_msgs/msg/Odometry") for i in range(3)]
+        c = w.add_topic("/clock", "rosgraph_msgs/msg/Clock")
+        t0 = time.perf_counter()
+        for i in ids:
+            w.write_many(i, t, odom)
+        w.write_many(c, t, clock)
+        w.flush()
+        times.append((time.perf_counter() - t0) / (4 * len(t)) * 1e6)
+        w.close()
+        shutil.rmtree(path.parent)
+    return statistics.median(times)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dir", type=Path, default=None, help="where to write (default: temp dir)")
@@ -179,6 +205,8 @@ def main() -> None:
         f"  encode+write run : {wall:.2f} s wall incl. close "
         f"({wall / n * 1e6:.3f} us/msg; recording alone runs {args.seconds / wall:.0f}x real time)"
     )
+    print(f"  bulk write_many  : 4 x 5000 messages: median {bench_bulk_write(directory):.3f} "
+          f"us/msg (a per-message Python loop would be >= 3)")
     for batch in (250, 30_000):
         print(f"  encode_odometry  : batch {batch:>6}: {bench_odometry_encoding(batch):.3f} us/msg")
 

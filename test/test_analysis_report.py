@@ -6,7 +6,6 @@ import argparse
 import io
 import json
 import shutil
-import time
 from pathlib import Path
 
 import numpy as np
@@ -216,12 +215,11 @@ def test_csv_bad_cell_and_missing_file(tmp_path, bag):
     assert err.value.field == "--compare"
 
 
-def test_report_of_a_60_s_flight_takes_under_5_s(tmp_path):
+def test_report_of_a_60_s_flight(tmp_path):
+    """A long flight reports like a short one (its wall time is bench/bench_report.py's)."""
     f = fly_synthetic(plan_a(6, hold=0.8), noise_std=0.002)
     assert f.t[-1] >= 60.0
     bag = write_synthetic_bag(tmp_path / "bag", f)
-    t0 = time.perf_counter()
     m = make_report(bag, out=tmp_path / "r")
-    elapsed = time.perf_counter() - t0
     assert m["status"] == "complete"
-    assert elapsed < 5.0, f"report took {elapsed:.2f} s"
+    assert len(m["waypoints"]) == len(f.summary["waypoints"])

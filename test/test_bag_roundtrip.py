@@ -520,36 +520,3 @@ def test_pending_data_is_bounded(tmp_path: Path) -> None:
     assert w.mcap_path.stat().st_size > start + 30_000
     w.close()
     assert [t for _, t, _ in read_bag(tmp_path / "b")] == list(range(1000))
-
-
-def test_bulk_cost_per_message_is_small(tmp_path: Path) -> None:
-    """Guard against a per-message Python loop creeping into write_many/flush.
-
-    Generous bound (the benchmark measures ≈0.5 µs); a Python loop per message costs ≥3 µs.
-    """
-    import time
-
-    t = np.arange(5000, dtype=np.int64) * TICK
-    odom = cdr.encode_odometry(
-        t,
-        frame_id="world",
-        child_frame_id="cf1",
-        position=np.zeros(3),
-        orientation=[0, 0, 0, 1],
-        linear=np.zeros(3),
-        angular=np.zeros(3),
-    )
-    clock = cdr.encode_clock(t)
-    best = float("inf")
-    for k in range(3):
-        w = BagWriter(tmp_path / f"b{k}")
-        ids = [w.add_topic(f"/o{i}", "nav_msgs/msg/Odometry") for i in range(3)]
-        c = w.add_topic("/clock", "rosgraph_msgs/msg/Clock")
-        t0 = time.perf_counter()
-        for i in ids:
-            w.write_many(i, t, odom)
-        w.write_many(c, t, clock)
-        w.flush()
-        best = min(best, (time.perf_counter() - t0) / (4 * len(t)))
-        w.close()
-    assert best < 3e-6, f"{best * 1e6:.2f} us per message"

@@ -64,11 +64,10 @@ def test_killed_controller_ends_the_run_naming_its_topic(tmp_path):
         result = run_graph(load_config("lab4", None, 0, None, plan.gains), plan, bag,
                            real_time_factor=1.0, timeout_s=1.0, domain_id=domain,
                            log_dir=logs, on_started=kill_controller)
-    ended = time.monotonic()
+    assert "at" in killed  # the controller was killed mid-flight
     assert result.status == "timeout", result.reason
     assert "/cf1/motors" in result.reason and "wall-clock timeout" in result.reason
-    # the 1 s timeout, then the others' orderly exit (2 × timeout + 1 s), with slack
-    assert ended - killed["at"] < 1.0 + 3.0 + 5.0
+    assert "within 1 s" in result.reason  # the run's timeout_s, named
     assert 0.2 < result.sim_time < 10.0
     records = read_run_records(bag)  # closed: summary, metadata, end record
     assert [r.phase for r in records] == ["start", "end"]

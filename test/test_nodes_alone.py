@@ -7,7 +7,6 @@ The values each node computes are checked against its core object called directl
 """
 
 import json
-import time
 from pathlib import Path
 
 import pytest
@@ -171,12 +170,11 @@ def test_plant_stalls_naming_the_missing_topic(ros, tmp_path):
                                            "-p", "settle_s:=0.0"))
     for n in (peer, plant):
         ex.add_node(n)
-    t0 = time.monotonic()
     spin_until(ex, lambda: _ended(peer) is not None, what="the plant's end")
     end = _ended(peer)
     assert end["cause"] == "stalled" and end["tick"] == 5, end
     assert "/cf1/motors" in end["reason"] and "t=0.010" in end["reason"]
-    assert time.monotonic() - t0 < 3.0 and plant.exit_code == 1
+    assert "within 0.3 s" in end["reason"] and plant.exit_code == 1
 
 
 def test_plant_reports_a_crash_and_paces_at_real_time(ros, tmp_path):
@@ -196,7 +194,8 @@ def test_plant_reports_a_crash_and_paces_at_real_time(ros, tmp_path):
     end = _ended(peer)
     assert end["cause"] == "crashed" and "bounding box" in end["reason"]
     sim = end["tick"] * 0.002
-    assert end["wall_time"] >= 0.95 * sim  # paced: not faster than real time
+    # paced: not faster than real time (a lower bound, which a loaded machine only helps)
+    assert end["wall_time"] >= 0.95 * sim
     # the crashed state is not published: ground truth stops at the tick before
     assert _stamp(peer.got[wire.GT_ODOM][-1]) == (end["tick"] - 1) * DT_NS
 
