@@ -6,6 +6,8 @@ import os
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 os.environ.setdefault("FASTDDS_DEFAULT_PROFILES_FILE",
                       str(ROOT / "config" / "dds" / "fastdds_localhost.xml"))
@@ -58,3 +60,11 @@ def pytest_sessionstart(session) -> None:  # noqa: ARG001 - pytest hook signatur
 
 def pytest_sessionfinish(session, exitstatus) -> None:  # noqa: ARG001
     _remove_stale_fastdds_shm()
+
+
+def pytest_collection_modifyitems(config, items) -> None:  # noqa: ARG001 - pytest hook
+    """A ``slow`` test belongs to the outer loop with the graph: marked ``graph`` too, so the
+    inner loop ``-m "not graph"`` leaves it out (and ``-m "not slow"`` still works alone)."""
+    for item in items:
+        if item.get_closest_marker("slow") is not None:
+            item.add_marker(pytest.mark.graph)

@@ -89,6 +89,7 @@ def test_other_metrics_are_present_and_plausible(report):
         assert st["saturation_time"] >= 0
 
 
+@pytest.mark.slow
 def test_cli_subcommand_prints_table_and_figure_paths(bag, tmp_path):
     args = _parser().parse_args(["report", str(bag), "--out", str(tmp_path / "r")])
     buf = io.StringIO()
@@ -108,6 +109,7 @@ def test_missing_bag_is_a_config_error(tmp_path):
         make_report(tmp_path / "empty")
 
 
+@pytest.mark.slow
 def test_bag_without_end_record_is_marked_incomplete(tmp_path, flight):
     bag = write_synthetic_bag(tmp_path / "bag", flight, end_record=False)
     m = make_report(bag, out=tmp_path / "r")
@@ -119,6 +121,7 @@ def test_bag_without_end_record_is_marked_incomplete(tmp_path, flight):
     assert any("incomplete" in n for n in m["notes"])
 
 
+@pytest.mark.slow
 def test_flight_cut_short_reports_incomplete(tmp_path):
     f = fly_synthetic(plan_a(), duration=5.0)
     bag = write_synthetic_bag(tmp_path / "bag", f, end_record=False)
@@ -131,6 +134,7 @@ def test_flight_cut_short_reports_incomplete(tmp_path):
     assert all(Path(p).stat().st_size > 10_000 for p in m["figures"].values())
 
 
+@pytest.mark.slow
 def test_killed_writer_truncated_mcap_still_reports(tmp_path, bag):
     """As after SIGKILL: the MCAP file has no footer/summary and there is no metadata.yaml."""
     cut = tmp_path / "killed"
@@ -160,6 +164,7 @@ def _csv_from(bag_data, path: Path, shift: float, drop: str | None = None) -> Pa
     return path
 
 
+@pytest.mark.slow
 def test_compare_with_the_same_flight_shifted_by_half_a_second(tmp_path, bag):
     csv = _csv_from(load_bag(bag), tmp_path / "real.csv", 0.5)
     m = make_report(bag, compare=csv, out=tmp_path / "r")
@@ -175,6 +180,7 @@ def test_compare_with_the_same_flight_shifted_by_half_a_second(tmp_path, bag):
         assert Path(path).stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_compare_with_a_bag(tmp_path, bag):
     other = tmp_path / "other"
     shutil.copytree(bag, other)
@@ -215,6 +221,7 @@ def test_csv_bad_cell_and_missing_file(tmp_path, bag):
     assert err.value.field == "--compare"
 
 
+@pytest.mark.slow
 def test_report_of_a_60_s_flight(tmp_path):
     """A long flight reports like a short one (its wall time is bench/bench_report.py's)."""
     f = fly_synthetic(plan_a(6, hold=0.8), noise_std=0.002)

@@ -69,6 +69,7 @@ def test_plan_a_recomputed_without_end_record_equals_the_record(plan_a, tmp_path
         assert a["t_done"] == pytest.approx(b["t_done"], abs=1e-9)
 
 
+@pytest.mark.slow
 def test_plan_a_compare_with_itself_shifted(plan_a, tmp_path):
     bag, _ = plan_a
     est = load_bag(bag).estimate
@@ -81,6 +82,7 @@ def test_plan_a_compare_with_itself_shifted(plan_a, tmp_path):
     assert c["flight_time_difference"] == pytest.approx(0.0, abs=0.011)
 
 
+@pytest.mark.slow
 def test_plan_a_truncated_bag_reports_incomplete(plan_a, tmp_path):
     bag, _ = plan_a
     src = next(bag.glob("*.mcap"))
@@ -94,6 +96,7 @@ def test_plan_a_truncated_bag_reports_incomplete(plan_a, tmp_path):
     assert len(m["figures"]) == 6
 
 
+@pytest.mark.slow
 def test_crashed_flight_report_and_exit_code(tmp_path):
     import argparse
     import io

@@ -263,6 +263,7 @@ def test_counts_agree_everywhere(run) -> None:
     assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
 
 
+@pytest.mark.slow
 def test_rosbags_reader_reads_everything_in_time_order(run) -> None:
     path, rec, _ = run
     with Rosbag2Reader(path) as r:
@@ -289,6 +290,7 @@ def test_rosbags_reader_reads_everything_in_time_order(run) -> None:
     assert got == per_topic
 
 
+@pytest.mark.slow
 def test_mcap_reference_reader_file_order_and_values(run) -> None:
     path, rec, _ = run
     expected = rec.expected_order()
@@ -350,6 +352,7 @@ def test_message_and_chunk_indexes_point_at_the_right_records(run) -> None:
             assert data[off] == 0x07 and struct.unpack_from("<H", data, off + 9)[0] == cid
 
 
+@pytest.mark.slow
 def test_read_bag_and_topic_arrays(run) -> None:
     path, rec, _ = run
     items = list(read_bag(path, topics=["/cf1/cmd_position"]))

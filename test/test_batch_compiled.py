@@ -32,6 +32,8 @@ from crazyflie_sil.config import load_config
 from crazyflie_sil.flight.plan import FlightPlan, Waypoint, load_plan
 from crazyflie_sil.sim.fast import run_fast
 
+pytestmark = pytest.mark.compiled
+
 KEYS = ("status", "reason", "flight_time", "waypoints", "ticks", "sim_time")
 EXTRA = {"vehicle.bbox_xy": 1.5}  # a run-away flight crashes soon (box), not at 10 m
 
@@ -123,6 +125,7 @@ def test_the_compiled_engine_is_available_here():
     assert kernel_trig_is_exact() and kernel_normals_are_numpys()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("profile", "variant", "name"), CONFIGS)
 def test_n64_equals_the_scalar_core(references, profile, variant, name):
     params, seeds, want, fast = references[(profile, variant, name)]
@@ -139,6 +142,7 @@ def test_n64_equals_the_scalar_core(references, profile, variant, name):
                                                    for r in reasons)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", ["2021.06", "2026.08"])
 def test_noise_sources_and_parallel_modes_agree(variant):
     """Kernel vs numpy noise; 1 thread, 2 threads, prange, worker processes: one answer."""
@@ -176,6 +180,7 @@ def test_kernel_noise_in_chunks_of_ticks_resumes_exactly():
     assert {r["status"] for r in base} >= {"complete", "crashed"}
 
 
+@pytest.mark.slow
 def test_correlated_noise_gyro_filter_off_and_yaw_near_180():
     plan = dataclasses.replace(_short("B"), yaw_deg=179.5)
     for variant in ("2021.06", "2026.08"):

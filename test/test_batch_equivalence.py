@@ -24,6 +24,8 @@ from crazyflie_sil.config import load_config
 from crazyflie_sil.flight.plan import load_plan
 from crazyflie_sil.sim.fast import run_fast
 
+pytestmark = pytest.mark.slow  # N = 64 flights of plan A, in worker processes too
+
 KEYS = ("status", "reason", "flight_time", "waypoints", "ticks", "sim_time")
 
 

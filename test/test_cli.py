@@ -19,6 +19,7 @@ def _plan_file(tmp_path, mutate):
     return str(p)
 
 
+@pytest.mark.slow
 def test_fly_fast_plan_b_prints_summary_and_writes_bag(tmp_path, capsys):
     out = tmp_path / "run"
     code = main(["fly", "--plan", "B", "--fast", "--seed", "2", "--out", str(out)])

@@ -24,7 +24,8 @@ from crazyflie_sil.flight.plan import load_plan
 from crazyflie_sil.launch import run_graph
 from crazyflie_sil.nodes.testing import private_domain, remove_stale_shm
 
-pytestmark = pytest.mark.filterwarnings("ignore:module 'sre_:DeprecationWarning")
+pytestmark = [pytest.mark.graph,
+              pytest.mark.filterwarnings("ignore:module 'sre_:DeprecationWarning")]
 ROOT = Path(__file__).resolve().parent.parent
 
 

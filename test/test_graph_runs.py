@@ -22,7 +22,8 @@ from crazyflie_sil.launch import node_command, run_graph
 from crazyflie_sil.nodes.testing import non_loopback, private_domain, stream_differences
 from crazyflie_sil.sim.fast import run_fast
 
-pytestmark = pytest.mark.filterwarnings("ignore:module 'sre_:DeprecationWarning")
+pytestmark = [pytest.mark.graph,
+              pytest.mark.filterwarnings("ignore:module 'sre_:DeprecationWarning")]
 
 STREAMS = ["/cf1/ground_truth/odom", "/cf1/ground_truth/rotors", "/clock", "/cf1/odom",
            "/cf1/imu", "/cf1/cmd_position", "/cf1/motors", "/cf1/controller/velocity_setpoint",

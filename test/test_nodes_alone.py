@@ -33,7 +33,8 @@ from crazyflie_sil.sensing.estimator import OdomFields, Sensors, truth_fields
 from crazyflie_sil.sim.onboard import OnboardController
 from crazyflie_sil.sim.timing import is_position_tick
 
-pytestmark = pytest.mark.filterwarnings("ignore:module 'sre_:DeprecationWarning")
+pytestmark = [pytest.mark.graph,
+              pytest.mark.filterwarnings("ignore:module 'sre_:DeprecationWarning")]
 DT_NS = 2_000_000
 
 

@@ -24,7 +24,8 @@ from crazyflie_sil.nodes.sensors import SensorsNode
 from crazyflie_sil.nodes.testing import private_domain, ros_context
 from crazyflie_sil.paths import profile_path
 
-pytestmark = pytest.mark.filterwarnings("ignore:module 'sre_:DeprecationWarning")
+pytestmark = [pytest.mark.graph,
+              pytest.mark.filterwarnings("ignore:module 'sre_:DeprecationWarning")]
 
 
 @pytest.fixture

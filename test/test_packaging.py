@@ -15,6 +15,7 @@ NODES = ("plant", "sensors", "controller", "commander", "recorder")
 COLCON = Path(sys.executable).with_name("colcon")
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not COLCON.exists(), reason="colcon is installed with the [test] extra")
 def test_colcon_build_installs_the_five_executables_and_the_ament_index(tmp_path):
     src = tmp_path / "ws" / "src" / "crazyflie_sil"

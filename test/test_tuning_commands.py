@@ -11,10 +11,14 @@ import argparse
 import csv
 import json
 
+import pytest
+
 from crazyflie_sil.config import load_config
 from crazyflie_sil.flight.plan import load_plan
 from crazyflie_sil.sim.fast import run_fast
 from crazyflie_sil.tuning import add_sweep_parser, add_tune_parser
+
+pytestmark = pytest.mark.compiled  # sweep and tune fly the batch on the compiled kernel
 
 
 def _cli(argv):
