@@ -5,7 +5,8 @@ Lockstep (design.md §5): for tick k it publishes ``/clock`` = t_k, ``ground_tru
 stamped t_k — and, on position ticks with a commander, for ``cmd_position`` stamped t_k,
 which guarantees that a ``flight_status`` the commander sent for that tick has arrived —
 before it integrates to t_{k+1}. The order of the checks after the controller is the fast
-path's (``sim/fast.py``): complete → stop; plan timeout → stop; step; crashed → stop.
+path's (``sim/fast.py``): complete → stop; plan timeout → stop; step; crashed → stop — the
+end-of-flight rule of ``flight/status.py``.
 
 Start: it publishes t_0 only when both ends of its own topics are matched and every node
 of the run (sensors, controller, commander unless ``with_commander`` is false, recorder
