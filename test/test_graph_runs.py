@@ -23,7 +23,8 @@ from crazyflie_sil.launch import node_command, run_graph
 from crazyflie_sil.nodes.testing import non_loopback, private_domain, stream_differences
 from crazyflie_sil.sim.fast import run_fast
 
-pytestmark = pytest.mark.filterwarnings("ignore:module 'sre_:DeprecationWarning")
+pytestmark = [pytest.mark.graph,
+              pytest.mark.filterwarnings("ignore:module 'sre_:DeprecationWarning")]
 
 #: every stream the fast path records (but its run record), from the stream table
 STREAMS = [s.absolute("cf1") for s in streams.STREAMS.recorded(graph=False)
@@ -128,6 +129,22 @@ def test_a_yaw_that_does_not_survive_the_quaternion_exactly(fast, tmp_path):
         result = run_graph(config(plan), plan, bag, mode="inprocess", domain_id=domain)
     assert result.status == "complete"
     assert stream_differences(fast(plan)[0], bag, STREAMS) == {}
+
+
+def test_inprocess_at_1ms_is_the_fast_path(tmp_path):
+    """vehicle.dt = 1 ms: the nodes run one firmware tick per plant tick and the commander
+    answers on plant ticks 9, 19, … — the fast path's streams, value for value."""
+    plan = short_plan()
+    cfg = load_config("lab4", None, 0, {"vehicle.dt": 0.001}, plan.gains)
+    ref_bag = tmp_path / "fast"
+    ref = run_fast(cfg, plan, ref_bag)
+    bag = tmp_path / "bag"
+    with private_domain() as domain:
+        result = run_graph(cfg, plan, bag, mode="inprocess", domain_id=domain)
+    assert result.status == ref.status == "complete", result.reason
+    assert (result.flight_time, result.ticks) == (ref.flight_time, ref.ticks)
+    assert stream_differences(ref_bag, bag, STREAMS) == {}
+    check_bag(bag, result)
 
 
 def test_inprocess_single_threaded_executor(fast, tmp_path):

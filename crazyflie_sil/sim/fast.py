@@ -27,15 +27,9 @@ import numpy as np
 
 from crazyflie_sil.batch.summaries import MetricsProbe
 from crazyflie_sil.config import RunConfig
-from crazyflie_sil.flight.commander import (
-    COMPLETE,
-    CRASHED,
-    FLYING,
-    TIMEOUT,
-    WAITING,
-    Commander,
-)
+from crazyflie_sil.flight.commander import COMPLETE, Commander
 from crazyflie_sil.flight.plan import FlightPlan
+from crazyflie_sil.flight.status import Status, end_of_flight, last_tick
 from crazyflie_sil.model import Plant
 from crazyflie_sil.model.frames import rotate_inverse
 from crazyflie_sil.sensing.estimator import Sensors
@@ -95,7 +89,7 @@ class RunResult:
 
     def to_dict(self) -> dict[str, Any]:
         return {
-            "status": self.status,
+            "status": str(self.status),
             "reason": self.reason,
             "flight_time": self.flight_time,
             "waypoints": self.waypoints,
@@ -138,13 +132,11 @@ def _run_kernel(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> RunRes
 
     eng = CompiledEngine(cfg, plan, [{}], [cfg.seed], threads=1)
     tm = timing(cfg.vehicle.dt)
-    names = {K.WAITING: WAITING, K.FLYING: FLYING, K.COMPLETE: COMPLETE,
-             K.CRASHED: CRASHED, K.TIMEOUT: TIMEOUT}
     text = Commander(plan, cfg.vehicle.dt)  # formats flight_status as the reference does
     last = [K.WAITING, 0, 0]  # status, waypoint index, tick of the last row recorded
 
     def status_text(code: int, index: int, k: int) -> str:
-        text.status, text.index = names[code], index
+        text.status, text.index = Status.of_code(code), index
         return text.status_text(k * tm.dt)
 
     def sink(T: np.ndarray) -> None:
@@ -178,8 +170,7 @@ def _run_kernel(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> RunRes
     if log is not None:
         k = result.ticks - 1
         if result.status != COMPLETE:
-            code = {CRASHED: K.CRASHED, TIMEOUT: K.TIMEOUT}[result.status]
-            log.status(k, status_text(code, int(eng.IS[0, K.INDEX]), k))
+            log.status(k, status_text(Status(result.status).code, int(eng.IS[0, K.INDEX]), k))
         result.bag = log.close(k, result.to_dict())
     return result
 
@@ -196,7 +187,7 @@ def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None,
     onboard = OnboardController(cfg.firmware_variant, cfg.firmware_params, cfg.gyro_lpf_hz,
                                 dt)
     commander = Commander(plan, dt)
-    max_tick = int(round(plan.timeout / dt))
+    max_tick = last_tick(plan.timeout, dt)
     fc = onboard.fc
     setpoint = None
     reason = ""
@@ -209,7 +200,7 @@ def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None,
             pos, quat, omega = plant.position, plant.quaternion, plant.omega
             position_tick = is_position_tick(k)
             if probe is not None:
-                probe.tick(k, pos, quat, commander.status == FLYING, commander.index,
+                probe.tick(k, pos, quat, commander.status == Status.FLYING, commander.index,
                            position_tick)
             linear = rotate_inverse(quat, plant.velocity)  # ground_truth/odom's body twist
             est = measure(pos, quat, linear, omega)
@@ -229,18 +220,18 @@ def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None,
                          rate_setpoint=fc.rate_setpoint, thrust=fc.thrust)
                 if status_changed:
                     log.status(k, commander.status_text(k * dt))
-            if commander.status == COMPLETE:
-                break
-            if k >= max_tick:
-                commander.end(k, TIMEOUT)
-                reason = f"plan not complete after timeout {plan.timeout:g} s"
+            end = end_of_flight(k, max_tick, commander.status == COMPLETE, "", plan.timeout)
+            if end is not None:
+                commander.end(k, end.status)
+                reason = end.reason
                 break
             integrate(pwm)
+            end = end_of_flight(k, max_tick, False, plant.crashed, plan.timeout)
             k += 1
-            if plant.crashed:
-                commander.end(k, CRASHED)
-                reason = plant.crashed
-                if probe is not None:
+            if end is not None:
+                commander.end(k, end.status)
+                reason = end.reason
+                if probe is not None and end.status == Status.CRASHED:
                     probe.crashed(plant.quaternion)
                 break
         if log is not None and commander.status != COMPLETE:
@@ -248,7 +239,7 @@ def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None,
     finally:
         wall = time.perf_counter() - wall0
         summary = commander.summary()
-        result = RunResult(status=summary["status"] if commander.done else "aborted",
+        result = RunResult(status=summary["status"] if commander.done else Status.ABORTED.value,
                            flight_time=summary["flight_time"], waypoints=summary["waypoints"],
                            ticks=k + 1, sim_time=k * dt, wall_time=wall, reason=reason)
         if log is not None:

@@ -26,7 +26,7 @@ from crazyflie_sil.config import RunConfig
 from crazyflie_sil.flight.plan import FlightPlan
 from crazyflie_sil.model.frames import euler_to_quat
 from crazyflie_sil.sensing.estimator import imu_specific_force_many
-from crazyflie_sil.sim.timing import stamp_ns
+from crazyflie_sil.sim.timing import timing
 from crazyflie_sil.streams import (
     CONVERSIONS,
     POSITION_TICK,
@@ -129,7 +129,7 @@ class BlockEncoder:
     def __init__(self, namespace: str, dt: float, gravity: float) -> None:
         self.topics = Topics(namespace)
         self.dt, self.gravity = dt, gravity
-        self.dt_ns = stamp_ns(1, dt)
+        self.dt_ns = timing(dt).dt_ns
         base = self.topics.base_frame
         self.streams = [(s, cdr_layout(s, base)) for s in STREAMS.recorded(graph=False)
                         if s.per_tick]
@@ -203,7 +203,7 @@ class TickLog:
     def __init__(self, out: Path, cfg: RunConfig, plan: FlightPlan, namespace: str = "cf1"):
         self.topics = Topics(namespace)
         self.cfg, self.plan = cfg, plan
-        self.dt_ns = stamp_ns(1, cfg.vehicle.dt)
+        self.dt_ns = timing(cfg.vehicle.dt).dt_ns
         self.writer = BagWriter(out, custom_data=bag_custom_data(cfg, plan))
         self.path = Path(out)
         self.ids = {name: self.writer.add_topic(name, msgtype)
