@@ -47,7 +47,7 @@ from crazyflie_sil.firmware.controller import GYRO_LPF_SAMPLE_RATE
 from crazyflie_sil.firmware.lpf2p import Lpf2p
 from crazyflie_sil.firmware.position_controller import make_position_controller
 from crazyflie_sil.flight.plan import FlightPlan
-from crazyflie_sil.flight.status import FLIGHT_ENDS, timeout_reason
+from crazyflie_sil.flight.status import FLIGHT_ENDS, last_tick, timeout_reason
 from crazyflie_sil.model import Plant
 from crazyflie_sil.model.motors import RPM_TO_RAD_S
 from crazyflie_sil.sensing.noise import SensorNoise
@@ -284,7 +284,7 @@ class CompiledEngine:
             gravity=body.gravity, drag=body.has_drag, dkx=dkx, dky=dky, dkz=dkz,
             mg=plant.weight, bb_xy=vp.bbox_xy, bb_z=vp.bbox_z,
             gm_a=gm_a, tol2=plan.tolerance * plan.tolerance, yaw_sp=plan.yaw_deg,
-            max_tick=int(round(plan.timeout / dt)), k_first=first_position_tick(dt),
+            max_tick=last_tick(plan.timeout, dt), k_first=first_position_tick(dt),
             deg=_DEG, deg2rad=_DEG2RAD, fw_n=timing(dt).firmware_per_plant,
             rpm_to_rad=RPM_TO_RAD_S, two=2.0)
 
