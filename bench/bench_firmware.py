@@ -19,7 +19,6 @@ import statistics
 import time
 
 from crazyflie_sil.firmware import FirmwareController
-from crazyflie_sil.firmware.controller import ReferenceController
 
 _DEG = 180.0 / math.pi
 
@@ -69,13 +68,12 @@ def record_inputs(variant: str, pairs: int, seed: int = 1) -> list[tuple]:
     return out
 
 
-def bench(variant: str, inputs: list[tuple], repeats: int, gyro_lpf_hz: float,
-          cls: type = FirmwareController) -> list[float]:
+def bench(variant: str, inputs: list[tuple], repeats: int, gyro_lpf_hz: float) -> list[float]:
     """µs per tick pair for each block of 5 pairs (one 100 Hz period), all repeats pooled."""
     per_pair: list[float] = []
     clock = time.perf_counter_ns
     for _ in range(repeats):
-        fc = cls(variant=variant, gyro_lpf_hz=gyro_lpf_hz)
+        fc = FirmwareController(variant=variant, gyro_lpf_hz=gyro_lpf_hz)
         step = fc.step
         tick = 1
         for b in range(0, len(inputs) - 4, 5):
@@ -101,10 +99,6 @@ def main() -> None:
             print(f"{variant}  gyro_lpf_hz={lpf:4.0f}  median {statistics.median(t):6.2f} µs "
                   f"per tick pair  (mean {statistics.fmean(t):6.2f}, "
                   f"p90 {sorted(t)[int(0.9 * len(t))]:6.2f}; {len(t)} blocks of 5 pairs)")
-        # Machine calibration: the plain stage-by-stage composition on the same inputs.
-        t = bench(variant, inputs, max(1, args.repeats // 3), 80.0, ReferenceController)
-        print(f"{variant}  ReferenceController (unoptimised composition, for scale) median "
-              f"{statistics.median(t):6.2f} µs per tick pair")
     last = inputs[-1]
     print(f"closed-loop end state (2026.08): position {tuple(round(v, 3) for v in last[1])} "
           "(setpoint (0.3, -0.2, 1.2))")

@@ -1,15 +1,20 @@
-"""FirmwareController: firmware.md §12 reference vectors, tick gating (§1), resets (§6)."""
+"""FirmwareController: firmware.md §12 reference vectors, tick gating (§1), resets (§6),
+recorded outputs (bit for bit) and the real firmware's recorded vectors."""
 
 from __future__ import annotations
 
+import importlib.util
 import math
+import os
 import random
+import sys
+from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from crazyflie_sil.firmware import FirmwareController
-from crazyflie_sil.firmware.controller import ReferenceController
 from crazyflie_sil.firmware.lpf2p import Lpf2p
 
 Vec3 = tuple[float, float, float]
@@ -219,8 +224,10 @@ def test_thrust_zero_resets_all_pids(variant: str) -> None:
     assert fc._pos.pid_vz.integ != 0.0 and fc._att.pid_roll_rate.integ != 0.0
     fc.step(301, None, HOVER, ZERO, ZERO, ZERO)
     fc.step(302, None, HOVER, ZERO, ZERO, ZERO)  # attitude tick: thrust override 0 → reset
+    att = fc._att
     pids = (fc._pos.pid_x, fc._pos.pid_y, fc._pos.pid_z, fc._pos.pid_vx, fc._pos.pid_vy,
-            fc._pos.pid_vz) + fc._pids
+            fc._pos.pid_vz, att.pid_roll, att.pid_pitch, att.pid_yaw, att.pid_roll_rate,
+            att.pid_pitch_rate, att.pid_yaw_rate)
     assert len(pids) == 12
     assert all(p.integ == 0.0 for p in pids)
     # Black box: back on the setpoint, the controller flies exactly like a fresh one.
@@ -273,7 +280,7 @@ def test_2021_reset_gives_kick_on_return_2026_does_not() -> None:
                                    abs=1e-6)
 
 
-# ---- determinism, reset(), equivalence with the plain composition ----
+# ---- determinism, reset(), recorded outputs ----
 
 @pytest.mark.parametrize("variant", ["2021.06", "2026.08"])
 def test_same_inputs_same_outputs_after_reset(variant: str) -> None:
@@ -306,27 +313,72 @@ def _random_inputs(n: int, seed: int) -> Inputs:
     return out
 
 
+def _load_recorder() -> Any:
+    path = Path(__file__).with_name("data") / "record_firmware_reference.py"
+    spec = importlib.util.spec_from_file_location("record_firmware_reference", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+RECORDER = _load_recorder()
+RECORDED = np.load(RECORDER.OUT)
+
+
+def _bits(a: np.ndarray) -> np.ndarray:
+    """Floats as their bit patterns, so −0.0 ≠ 0.0 and NaN == the same NaN."""
+    return a.view(np.int64) if a.dtype.kind == "f" else a
+
+
+@pytest.mark.parametrize("scenario", RECORDER.SCENARIOS, ids=[s[0] for s in RECORDER.SCENARIOS])
+def test_outputs_equal_recorded_outputs_bit_for_bit(scenario: tuple[Any, ...]) -> None:
+    """Every telemetry value after every tick equals the one recorded from the controller of
+    commit 9ce23fe (test/data/record_firmware_reference.py): rewriting the stages must keep
+    the same floating-point operations in the same order. Both variants, gyro filter on and
+    off, non-default gains on every stage, gaps without setpoint, yaw across ±180°,
+    saturation, NaN/inf inputs."""
+    name, variant, lpf, params, seed, n, nonfinite = scenario
+    inputs = RECORDER.random_inputs(n, seed, nonfinite)
+    assert RECORDER.inputs_digest(inputs) == str(RECORDED[f"{name}/inputs_sha256"])
+    got = RECORDER.replay(variant, lpf, params, inputs)
+    for key, value in got.items():
+        want = RECORDED[f"{name}/{key}"]
+        assert value.shape == want.shape, key
+        diff = np.flatnonzero((_bits(value) != _bits(want)).any(axis=1))
+        assert diff.size == 0, (f"{key} differs first at firmware tick {diff[0] + 1}: "
+                                f"{value[diff[0]]} != {want[diff[0]]}")
+    assert (got["motors"] != 0).any()
+
+
+VECTORS = Path(os.environ.get("CRAZYFLIE_SIL_VECTORS", "/work/shared/spec/vectors"))
+EXACT_TICKS = {"2021.06": 29536, "2026.08": 29816}
+"""Ticks (of 30 000) whose four PWMs equal the real firmware's: the rest differ by one or two
+counts where a float32 intermediate rounds across an integer (we compute in float64)."""
+
+
+@pytest.mark.skipif(not (VECTORS / "replay.py").is_file(), reason="firmware vectors absent")
 @pytest.mark.parametrize("variant", ["2021.06", "2026.08"])
-@pytest.mark.parametrize("lpf", [80.0, 0.0])
-def test_fast_path_equals_stage_composition(variant: str, lpf: float) -> None:
-    params = {"posCtlPid.xKp": 3.3, "posCtlPid.xKi": 0.1, "posCtlPid.xKd": 0.1,
-              "posCtlPid.zKd": 0.1, "velCtlPid.vyKd": 0.2, "pid_attitude.roll_kd": 0.1,
-              "pid_rate.yaw_kd": 0.5, "powerDist.idleThrust": 3000}
-    if variant == "2026.08":
-        params.update({"posCtlPid.yKff": 0.2, "velCtlPid.vzKff": 0.1,
-                       "pid_attitude.yaw_kff": 0.05, "pid_rate.pitch_kff": 0.5,
-                       "posCtlPid.rLimit": 15.0})
-    fast = FirmwareController(variant, params, lpf)
-    ref = ReferenceController(variant, params, lpf)
-    for k, (sp, pos, vel, att, gyro) in enumerate(_random_inputs(1500, 11)):
-        for tick in (2 * k + 1, 2 * k + 2):
-            assert fast.step(tick, sp, pos, vel, att, gyro) == \
-                ref.step(tick, sp, pos, vel, att, gyro), tick
-            assert (fast.thrust, fast.control, fast.attitude_setpoint, fast.rate_setpoint,
-                    fast.velocity_setpoint, fast.gyro_filtered) == \
-                (ref.thrust, ref.control, ref.attitude_setpoint, ref.rate_setpoint,
-                 ref.velocity_setpoint, ref.gyro_filtered), tick
-    assert fast.motors != (0, 0, 0, 0)
+def test_real_firmware_vectors(variant: str) -> None:
+    """The vectors recorded from the compiled firmware (spec/vectors/README.md), fed as the
+    harness did: gains per episode, the gyro straight into controllerPid (no driver filter)."""
+    sys.path.insert(0, str(VECTORS))
+    try:
+        import replay  # type: ignore[import-not-found]
+    finally:
+        sys.path.remove(str(VECTORS))
+
+    def factory(gains: dict[str, Any]) -> Any:
+        params = {f"posCtlPid.{ax}{name}": gains["pos"][ax][key]
+                  for ax in ("x", "y", "z") for key, name in (("kp", "Kp"), ("ki", "Ki"),
+                                                              ("kd", "Kd"))}
+        fc = FirmwareController(gains["variant"], params, gyro_lpf_hz=0.0)
+        return lambda _g, tick, sp, pos, vel, att, gyro: fc.step(tick, sp, pos, vel, att, gyro)
+
+    res = replay.compare(None, str(VECTORS / f"public_{variant}.npz"), factory=factory)
+    assert res.details["n_ticks"] == 30000
+    assert round(res.frac_equal * 30000) == EXACT_TICKS[variant]
+    assert res.max_abs_diff <= 2.0
 
 
 def test_motors_are_uint16_ints_under_saturation() -> None:

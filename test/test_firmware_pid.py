@@ -109,8 +109,8 @@ def test_nan_derivative_becomes_zero_2026() -> None:
     pid = Pid2026(2.0, 1.0, 3.0, 0.01)
     pid.reset(float("nan"))  # previous measurement NaN → raw derivative NaN
     out = pid.update(1.0, 0.0)
-    assert out == pytest.approx(2.0 + 1.0 * 0.01)
-    assert pid.deriv == 0.0
+    assert out == pytest.approx(2.0 + 1.0 * 0.01)  # P + I, D = kd·0
+    assert pid.update(1.0, 0.0) == pytest.approx(2.0 + 1.0 * 0.02)  # and the state is clean
 
 
 def test_nan_derivative_becomes_zero_2021() -> None:

@@ -15,7 +15,7 @@ The D filters are disabled on all six PIDs in every version (15/30 Hz are define
 
 from __future__ import annotations
 
-from .pid import Pid, Pid2021, make_pid
+from .pid import Pid, make_pid
 
 __all__ = ["ATTITUDE_RATE", "ATTITUDE_DT", "INT16_MAX", "AttitudeController",
            "saturate_int16"]
@@ -28,6 +28,7 @@ ATTITUDE_LPF_CUTOFF = 15.0
 ATTITUDE_RATE_LPF_CUTOFF = 30.0
 """Hz, defined in the firmware but disabled (firmware.md §4, §7)."""
 INT16_MAX = 32767
+_INT16_MAX_F = 32767.0  # compared with floats: a float/int comparison is slower in CPython
 
 # Integration limits on ∫e dt (firmware.md §4), fixed firmware constants.
 PID_ROLL_INTEGRATION_LIMIT = 20.0
@@ -44,9 +45,9 @@ def saturate_int16(value: float) -> int:
     The C cast truncates toward 0. NaN gives 0: the firmware's comparison-based clamp lets NaN
     through to the float→int16 conversion, which the Cortex-M4 (VCVT) turns into 0.
     """
-    if value > INT16_MAX:
+    if value > _INT16_MAX_F:
         return INT16_MAX
-    if value < -INT16_MAX:
+    if value < -_INT16_MAX_F:
         return -INT16_MAX
     if value != value:
         return 0
@@ -58,10 +59,12 @@ class AttitudeController:
 
     __slots__ = ("variant", "pid_roll", "pid_pitch", "pid_yaw", "pid_roll_rate",
                  "pid_pitch_rate", "pid_yaw_rate", "roll_output", "pitch_output",
-                 "yaw_output")
+                 "yaw_output", "yaw_error_outside")
 
     def __init__(self, variant: str, params: dict[str, float]) -> None:
         self.variant = variant
+        self.yaw_error_outside = variant == "2021.06"
+        """2021.06 wraps the yaw error outside the PID (``pidSetError``); 2026.08 inside."""
 
         def pid(group: str, ax: str, i_limit: float, cutoff: float,
                 is_yaw: bool = False) -> Pid:
@@ -92,7 +95,7 @@ class AttitudeController:
         roll_rate_sp = self.pid_roll.update(roll_sp, roll)
         pitch_rate_sp = self.pid_pitch.update(pitch_sp, pitch)
         pid_yaw = self.pid_yaw
-        if isinstance(pid_yaw, Pid2021):
+        if self.yaw_error_outside:
             # Old: wrap once outside the PID, inject with pidSetError (firmware.md §7).
             err = yaw_sp - yaw
             if err > 180.0:
@@ -106,21 +109,20 @@ class AttitudeController:
         return roll_rate_sp, pitch_rate_sp, yaw_rate_sp
 
     def correct_rate(self, roll_rate: float, pitch_rate: float, yaw_rate: float,
-                     roll_rate_sp: float, pitch_rate_sp: float, yaw_rate_sp: float) -> None:
+                     roll_rate_sp: float, pitch_rate_sp: float,
+                     yaw_rate_sp: float) -> tuple[int, int, int]:
         """``attitudeControllerCorrectRatePID``: outputs saturated to int16 (firmware.md §7).
 
         ``pitch_rate`` is in the legacy sign; the caller passes −gyro.y (firmware.md §6).
+        Returns the three outputs, which :meth:`actuator_output` also reads afterwards.
         """
-        # saturate_int16 inlined (hot path; same code, tested against the function).
-        v = self.pid_roll_rate.update(roll_rate_sp, roll_rate)
-        self.roll_output = (INT16_MAX if v > INT16_MAX else -INT16_MAX if v < -INT16_MAX
-                            else int(v) if v == v else 0)
-        v = self.pid_pitch_rate.update(pitch_rate_sp, pitch_rate)
-        self.pitch_output = (INT16_MAX if v > INT16_MAX else -INT16_MAX if v < -INT16_MAX
-                             else int(v) if v == v else 0)
-        v = self.pid_yaw_rate.update(yaw_rate_sp, yaw_rate)
-        self.yaw_output = (INT16_MAX if v > INT16_MAX else -INT16_MAX if v < -INT16_MAX
-                           else int(v) if v == v else 0)
+        self.roll_output = roll = saturate_int16(
+            self.pid_roll_rate.update(roll_rate_sp, roll_rate))
+        self.pitch_output = pitch = saturate_int16(
+            self.pid_pitch_rate.update(pitch_rate_sp, pitch_rate))
+        self.yaw_output = yaw = saturate_int16(
+            self.pid_yaw_rate.update(yaw_rate_sp, yaw_rate))
+        return roll, pitch, yaw
 
     def actuator_output(self) -> tuple[int, int, int]:
         """``attitudeControllerGetActuatorOutput``: (roll, pitch, yaw) int16, yaw not negated."""

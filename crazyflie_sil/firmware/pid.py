@@ -20,10 +20,11 @@ One :meth:`update` per controller tick does, in this order (firmware.md §2 step
 Clamps use C ``constrain`` semantics: a NaN passes through unchanged.
 
 The two classes share their fields; :func:`make_pid` picks the class from the variant name.
-They use ``__slots__`` and local caching because the position/velocity PIDs run in the
-simulator's hot loop; the six 500 Hz attitude/rate PIDs are additionally inlined in
-:meth:`~.controller.FirmwareController.step`, on the state of these same objects (tested
-number-for-number against :meth:`update`).
+This is the only PID in the Python core: all twelve PIDs of the controller, 500 Hz attitude
+and rate included, are these objects, called once per tick of their stage. The simulator runs
+them in its hot loop, so :meth:`update` keeps only the state that later outputs depend on
+(integral, previous error or measurement, D-filter delay line) and reads each field once; the
+firmware's pure logging fields (outP, outI, deriv, output, …) are not kept.
 """
 
 from __future__ import annotations
@@ -48,9 +49,9 @@ class Pid:
     ``sampling_rate``/``cutoff_freq`` parameterise the optional D-term filter.
     """
 
-    __slots__ = ("kp", "ki", "kd", "kff", "dt", "i_limit", "output_limit", "desired", "error",
-                 "prev_error", "prev_measured", "integ", "deriv", "output", "is_yaw_angle",
-                 "enable_d_filter", "sampling_rate", "cutoff_freq", "d_filter")
+    __slots__ = ("kp", "ki", "kd", "kff", "dt", "i_limit", "output_limit", "error",
+                 "prev_error", "prev_measured", "integ", "is_yaw_angle", "enable_d_filter",
+                 "sampling_rate", "cutoff_freq", "d_filter")
 
     def __init__(self, kp: float, ki: float, kd: float, dt: float, *, kff: float = 0.0,
                  sampling_rate: float | None = None, cutoff_freq: float = 0.0,
@@ -72,13 +73,10 @@ class Pid:
         self.sampling_rate = float(sampling_rate) if sampling_rate is not None else 1.0 / dt
         self.cutoff_freq = float(cutoff_freq)
         self.d_filter = Lpf2p(self.sampling_rate, self.cutoff_freq)
-        self.desired = 0.0
         self.error = 0.0
         self.prev_error = 0.0
         self.prev_measured = 0.0
         self.integ = 0.0
-        self.deriv = 0.0
-        self.output = 0.0
 
     def update(self, desired: float, measured: float, update_error: bool = True) -> float:
         raise NotImplementedError  # pragma: no cover
@@ -102,7 +100,6 @@ class Pid2021(Pid):
 
     def update(self, desired: float, measured: float, update_error: bool = True) -> float:
         """``pidUpdate``: one step with ``desired``/``measured``; returns the output."""
-        self.desired = desired
         if update_error:
             error = desired - measured
             self.error = error
@@ -114,7 +111,6 @@ class Pid2021(Pid):
             deriv = self.d_filter.apply(deriv)
         if deriv != deriv:  # NaN → 0 (firmware.md §2 step 3)
             deriv = 0.0
-        self.deriv = deriv
         integ = self.integ + error * dt
         lim = self.i_limit
         if lim != 0.0:
@@ -130,7 +126,6 @@ class Pid2021(Pid):
                 output = -lim
             elif output > lim:
                 output = lim
-        self.output = output
         self.prev_error = error
         return output
 
@@ -144,7 +139,6 @@ class Pid2021(Pid):
         self.error = 0.0
         self.prev_error = 0.0
         self.integ = 0.0
-        self.deriv = 0.0
 
 
 class Pid2026(Pid):
@@ -154,28 +148,23 @@ class Pid2026(Pid):
 
     def update(self, desired: float, measured: float, update_error: bool = True) -> float:
         """``pidUpdate``: one step; the error is always recomputed (``update_error`` ignored)."""
-        self.desired = desired
         error = desired - measured
+        delta = self.prev_measured - measured
         if self.is_yaw_angle:
             if error > 180.0:
                 error -= 360.0
             elif error < -180.0:
                 error += 360.0
-            delta = self.prev_measured - measured
             if delta > 180.0:
                 delta -= 360.0
             elif delta < -180.0:
                 delta += 360.0
-        else:
-            delta = self.prev_measured - measured
-        self.error = error
         dt = self.dt
         deriv = delta / dt
         if self.enable_d_filter:
             deriv = self.d_filter.apply(deriv)
         if deriv != deriv:
             deriv = 0.0
-        self.deriv = deriv
         integ = self.integ + error * dt
         lim = self.i_limit
         if lim != 0.0:
@@ -191,7 +180,6 @@ class Pid2026(Pid):
                 output = -lim
             elif output > lim:
                 output = lim
-        self.output = output
         self.prev_measured = measured
         return output
 
@@ -203,7 +191,6 @@ class Pid2026(Pid):
         """
         self.error = 0.0
         self.integ = 0.0
-        self.deriv = 0.0
         self.prev_measured = actual
 
 

@@ -26,6 +26,7 @@ from crazyflie_sil.model.frames import (
     Quat,
     Vec3,
     euler_to_quat,
+    quat_to_euler,
     rotate,
     rotate_inverse,
     rotate_inverse_many,
@@ -76,23 +77,17 @@ class Sensors:
 
         Noise goes on the position, the world velocity and the ZYX Euler angles, as in the
         report; the estimate's quaternion is built from the noisy angles and its twist is
-        expressed in the (noisy) body frame. Written out inline (this is
-        :func:`quat_to_euler`, :func:`euler_to_quat` and :func:`rotate_inverse`, same
-        operations) because it runs every tick.
+        expressed in the (noisy) body frame.
         """
         n = self.noise.sample()
         v = rotate(quaternion, linear_body)
         self._v_prev = self.velocity_world if self.velocity_world is not None else v
         self.velocity_world = v
-        w, x, y, z = quaternion
-        sinp = 2.0 * (w * y - z * x)
-        if sinp > 1.0:
-            sinp = 1.0
-        elif sinp < -1.0:
-            sinp = -1.0
-        roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)) + n[6]
-        pitch = math.asin(sinp) + n[7]
-        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)) + n[8]
+        roll, pitch, yaw = quat_to_euler(quaternion[0], quaternion[1], quaternion[2],
+                                         quaternion[3])
+        roll += n[6]
+        pitch += n[7]
+        yaw += n[8]
         if not -math.pi < yaw <= math.pi:
             yaw = math.atan2(math.sin(yaw), math.cos(yaw))
         q = euler_to_quat(roll, pitch, yaw)
