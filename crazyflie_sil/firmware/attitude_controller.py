@@ -15,6 +15,8 @@ The D filters are disabled on all six PIDs in every version (15/30 Hz are define
 
 from __future__ import annotations
 
+from math import trunc
+
 from .pid import Pid, make_pid
 
 __all__ = ["ATTITUDE_RATE", "ATTITUDE_DT", "INT16_MAX", "AttitudeController",
@@ -42,8 +44,9 @@ PID_YAW_RATE_INTEGRATION_LIMIT = 166.7
 def saturate_int16(value: float) -> int:
     """``saturateSignedInt16``: clamp to ±32767 (symmetric, so it can be negated), truncate.
 
-    The C cast truncates toward 0. NaN gives 0: the firmware's comparison-based clamp lets NaN
-    through to the float→int16 conversion, which the Cortex-M4 (VCVT) turns into 0.
+    The C cast truncates toward 0 (``math.trunc``: the same integer as ``int()``, without the
+    cost of a type call in CPython). NaN gives 0: the firmware's comparison-based clamp lets
+    NaN through to the float→int16 conversion, which the Cortex-M4 (VCVT) turns into 0.
     """
     if value > _INT16_MAX_F:
         return INT16_MAX
@@ -51,7 +54,7 @@ def saturate_int16(value: float) -> int:
         return -INT16_MAX
     if value != value:
         return 0
-    return int(value)
+    return trunc(value)
 
 
 class AttitudeController:

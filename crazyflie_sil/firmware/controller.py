@@ -127,11 +127,11 @@ class FirmwareController:
         """
         # -- sensor driver: applyAxis3fLpf, lpf2pApply on each gyro axis (§1, §3) --
         gx, gy, gz = gyro_deg_s
-        lpf = self._gyro_lpf
-        if lpf is not None:
-            gx = lpf[0].apply(gx)
-            gy = lpf[1].apply(gy)
-            gz = lpf[2].apply(gz)
+        if self._gyro_lpf is not None:
+            lpf_x, lpf_y, lpf_z = self._gyro_lpf
+            gx = lpf_x.apply(gx)
+            gy = lpf_y.apply(gy)
+            gz = lpf_z.apply(gz)
         self._gyro = (gx, gy, gz)
 
         # -- controllerPid (§6) --

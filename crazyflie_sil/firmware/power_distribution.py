@@ -24,6 +24,8 @@ Battery compensation is not emulated: the plant's motor model takes the PWM coun
 
 from __future__ import annotations
 
+from math import trunc
+
 __all__ = ["UINT16_MAX", "mix_legacy", "power_distribution", "power_distribution_2021",
            "power_distribution_2026", "saturate_cap", "saturate_clamp", "to_int32"]
 
@@ -91,15 +93,15 @@ def power_distribution_2021(thrust: float, roll: int, pitch: int, yaw: int,
     """2021.06 mixing + per-motor clamp in one call: the hot-path form of
     ``saturate_clamp(mix_legacy(...))``, with the same results (tested).
 
-    For 0 ≤ thrust < 1e9 the mixing is done on integers: with t = int(thrust) and k the
+    For 0 ≤ thrust < 1e9 the mixing is done on integers: with t = trunc(thrust) and k the
     integer part −r ± p ± Y, trunc(thrust + k) = t + k whenever thrust + k ≥ 0, and when it is
     negative both forms saturate to the same motor value, so no float→int conversion per motor
-    is needed (mixed float/int arithmetic and ``int()`` dominate the cost in CPython). Other
+    is needed (mixed float/int arithmetic and conversions dominate the cost in CPython). Other
     thrust values (NaN, negative, huge) take the literal path.
     """
     if not 0.0 <= thrust < _THRUST_FAST:
         return saturate_clamp(mix_legacy(thrust, roll, pitch, yaw), idle_thrust)
-    t = int(thrust)
+    t = trunc(thrust)
     r = roll // 2 if roll >= 0 else -(-roll // 2)
     p = pitch // 2 if pitch >= 0 else -(-pitch // 2)
     m1 = t - r + p + yaw
@@ -142,7 +144,7 @@ def power_distribution_2026(thrust: float, roll: int, pitch: int, yaw: int,
     here, and both end at the idle value after the shift and the idle floor)."""
     if not 0.0 <= thrust < _THRUST_FAST:
         return saturate_cap(mix_legacy(thrust, roll, pitch, yaw), idle_thrust)
-    t = int(thrust)
+    t = trunc(thrust)
     r = roll // 2 if roll >= 0 else -(-roll // 2)
     p = pitch // 2 if pitch >= 0 else -(-pitch // 2)
     m1 = t - r + p + yaw

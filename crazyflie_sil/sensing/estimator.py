@@ -83,8 +83,8 @@ class Sensors:
         v = rotate(quaternion, linear_body)
         self._v_prev = self.velocity_world if self.velocity_world is not None else v
         self.velocity_world = v
-        roll, pitch, yaw = quat_to_euler(quaternion[0], quaternion[1], quaternion[2],
-                                         quaternion[3])
+        w, x, y, z = quaternion
+        roll, pitch, yaw = quat_to_euler(w, x, y, z)
         roll += n[6]
         pitch += n[7]
         yaw += n[8]

@@ -38,9 +38,11 @@ class OnboardController:
              setpoint: tuple[float, float, float, float] | None) -> tuple[int, int, int, int]:
         """Run the firmware ticks of plant tick ``k`` on ``estimate``; return the motor PWM
         counts of the last one."""
-        roll, pitch, yaw = quat_to_euler(*estimate.orientation)
+        q = estimate.orientation
+        w, x, y, z = q
+        roll, pitch, yaw = quat_to_euler(w, x, y, z)
         attitude = (roll * _DEG, -pitch * _DEG, yaw * _DEG)  # legacy pitch: + = nose up
-        velocity = rotate(estimate.orientation, estimate.linear)  # body → world
+        velocity = rotate(q, estimate.linear)  # body → world
         r = estimate.angular
         gyro = (r[0] * _DEG, r[1] * _DEG, r[2] * _DEG)
         pos = estimate.position
