@@ -127,8 +127,9 @@ class FirmwareController:
         """
         # -- sensor driver: applyAxis3fLpf, lpf2pApply on each gyro axis (§1, §3) --
         gx, gy, gz = gyro_deg_s
-        if self._gyro_lpf is not None:
-            lpf_x, lpf_y, lpf_z = self._gyro_lpf
+        lpf = self._gyro_lpf
+        if lpf is not None:
+            lpf_x, lpf_y, lpf_z = lpf
             gx = lpf_x.apply(gx)
             gy = lpf_y.apply(gy)
             gz = lpf_z.apply(gz)

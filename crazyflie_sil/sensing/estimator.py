@@ -34,6 +34,9 @@ from crazyflie_sil.model.frames import (
 from crazyflie_sil.sensing.noise import NoiseParams, SensorNoise
 
 
+_PI = math.pi
+
+
 class OdomFields(NamedTuple):
     """The fields of a nav_msgs/Odometry (quaternion as w, x, y, z; twist in the body frame)."""
 
@@ -88,7 +91,7 @@ class Sensors:
         roll += n[6]
         pitch += n[7]
         yaw += n[8]
-        if not -math.pi < yaw <= math.pi:
+        if not -_PI < yaw <= _PI:
             yaw = math.atan2(math.sin(yaw), math.cos(yaw))
         q = euler_to_quat(roll, pitch, yaw)
         vel = (v[0] + n[3], v[1] + n[4], v[2] + n[5])

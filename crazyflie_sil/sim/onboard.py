@@ -38,14 +38,13 @@ class OnboardController:
              setpoint: tuple[float, float, float, float] | None) -> tuple[int, int, int, int]:
         """Run the firmware ticks of plant tick ``k`` on ``estimate``; return the motor PWM
         counts of the last one."""
-        q = estimate.orientation
+        pos, q, linear, angular = estimate
         w, x, y, z = q
         roll, pitch, yaw = quat_to_euler(w, x, y, z)
         attitude = (roll * _DEG, -pitch * _DEG, yaw * _DEG)  # legacy pitch: + = nose up
-        velocity = rotate(q, estimate.linear)  # body → world
-        r = estimate.angular
-        gyro = (r[0] * _DEG, r[1] * _DEG, r[2] * _DEG)
-        pos = estimate.position
+        velocity = rotate(q, linear)  # body → world
+        rate_x, rate_y, rate_z = angular
+        gyro = (rate_x * _DEG, rate_y * _DEG, rate_z * _DEG)
         step = self.fc.step
         for tick in self._firmware_ticks(k):
             motors = step(tick, setpoint, pos, velocity, attitude, gyro)
