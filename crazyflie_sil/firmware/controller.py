@@ -85,7 +85,7 @@ class FirmwareController:
     __slots__ = ("_variant", "_params", "_gyro_lpf_hz", "_new", "_idle", "_mixer",
                  "_motors_zero", "_gyro_lpf", "_pos", "_att", "_roll_sp", "_pitch_sp",
                  "_yaw_sp", "_rate_sp", "_thrust", "_control", "_prev_mode_abs", "_motors",
-                 "_gyro")
+                 "_gx", "_gy", "_gz")
 
     def __init__(self, variant: str = "2026.08", params: Mapping[str, float] | None = None,
                  gyro_lpf_hz: float = GYRO_LPF_CUTOFF_FREQ) -> None:
@@ -116,7 +116,7 @@ class FirmwareController:
         self._control = (0, 0, 0)
         self._prev_mode_abs = False  # the firmware's zero-initialised mode struct
         self._motors = (0, 0, 0, 0)
-        self._gyro = _ZERO3
+        self._gx = self._gy = self._gz = 0.0
 
     def step(self, tick: int, setpoint: Setpoint | None, position: Vec3, velocity: Vec3,
              attitude_deg: Vec3, gyro_deg_s: Vec3) -> tuple[int, int, int, int]:
@@ -133,7 +133,9 @@ class FirmwareController:
             gx = lpf_x.apply(gx)
             gy = lpf_y.apply(gy)
             gz = lpf_z.apply(gz)
-        self._gyro = (gx, gy, gz)
+        self._gx = gx
+        self._gy = gy
+        self._gz = gz
 
         # -- controllerPid (§6) --
         mode_abs = setpoint is not None
@@ -247,7 +249,7 @@ class FirmwareController:
     @property
     def gyro_filtered(self) -> Vec3:
         """The gyro after the driver's low-pass, deg/s body (y not negated)."""
-        return self._gyro
+        return (self._gx, self._gy, self._gz)
 
     def __repr__(self) -> str:
         return (f"FirmwareController(variant={self._variant!r}, "

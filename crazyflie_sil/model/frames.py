@@ -7,7 +7,7 @@ the ROS nodes, so both produce bit-identical message fields.
 
 from __future__ import annotations
 
-import math
+from math import asin, atan2, cos, sin
 
 import numpy as np
 
@@ -17,9 +17,9 @@ Vec3 = tuple[float, float, float]
 
 def euler_to_quat(roll: float, pitch: float, yaw: float) -> Quat:
     """ZYX (yaw, then pitch, then roll) Euler angles in rad → unit quaternion body→world."""
-    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
-    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
-    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
+    cr, sr = cos(0.5 * roll), sin(0.5 * roll)
+    cp, sp = cos(0.5 * pitch), sin(0.5 * pitch)
+    cy, sy = cos(0.5 * yaw), sin(0.5 * yaw)
     return (
         cr * cp * cy + sr * sp * sy,
         sr * cp * cy - cr * sp * sy,
@@ -36,9 +36,9 @@ def quat_to_euler(w: float, x: float, y: float, z: float) -> Vec3:
     elif sinp < -1.0:
         sinp = -1.0
     return (
-        math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
-        math.asin(sinp),
-        math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)),
+        atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
+        asin(sinp),
+        atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)),
     )
 
 

@@ -33,7 +33,6 @@ from crazyflie_sil.model.frames import (
 )
 from crazyflie_sil.sensing.noise import NoiseParams, SensorNoise
 
-
 _PI = math.pi
 
 

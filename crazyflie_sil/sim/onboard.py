@@ -23,12 +23,13 @@ _DEG = 180.0 / math.pi
 class OnboardController:
     """The firmware controller fed at its boundary, one plant tick at a time."""
 
-    __slots__ = ("fc", "_firmware_ticks")
+    __slots__ = ("fc", "_fc_step", "_firmware_ticks")
 
     def __init__(self, variant: str, params: dict[str, float] | None = None,
                  gyro_lpf_hz: float = 80.0, dt: float = PLANT_DT) -> None:
         self.fc = FirmwareController(variant=variant, params=params or {},
                                      gyro_lpf_hz=gyro_lpf_hz)
+        self._fc_step = self.fc.step
         self._firmware_ticks = Timing(dt).firmware_ticks
 
     def reset(self) -> None:
@@ -45,7 +46,7 @@ class OnboardController:
         velocity = rotate(q, linear)  # body → world
         rate_x, rate_y, rate_z = angular
         gyro = (rate_x * _DEG, rate_y * _DEG, rate_z * _DEG)
-        step = self.fc.step
+        step = self._fc_step
         for tick in self._firmware_ticks(k):
             motors = step(tick, setpoint, pos, velocity, attitude, gyro)
         return motors
