@@ -59,7 +59,7 @@ def test_plan_a_at_1ms_runs_one_firmware_tick_per_plant_tick(tmp_path, monkeypat
     plan = load_plan("A")
     cfg = load_config("lab4", None, 0, {"vehicle.dt": 0.001}, plan.gains)
     bag = tmp_path / "bag"
-    result = run_fast(cfg, plan, bag)
+    result = run_fast(cfg, plan, bag, engine="reference")  # the Python core: its ticks seen
     assert result.status == "complete", result.reason
     assert ticks == list(range(1, result.ticks + 1))  # plant tick k ran firmware tick k+1
     assert result.sim_time == pytest.approx((result.ticks - 1) * 0.001)

@@ -26,11 +26,14 @@ from crazyflie_sil.model.frames import (
     Quat,
     Vec3,
     euler_to_quat,
+    quat_to_euler,
     rotate,
     rotate_inverse,
     rotate_inverse_many,
 )
 from crazyflie_sil.sensing.noise import NoiseParams, SensorNoise
+
+_PI = math.pi
 
 
 class OdomFields(NamedTuple):
@@ -76,24 +79,18 @@ class Sensors:
 
         Noise goes on the position, the world velocity and the ZYX Euler angles, as in the
         report; the estimate's quaternion is built from the noisy angles and its twist is
-        expressed in the (noisy) body frame. Written out inline (this is
-        :func:`quat_to_euler`, :func:`euler_to_quat` and :func:`rotate_inverse`, same
-        operations) because it runs every tick.
+        expressed in the (noisy) body frame.
         """
         n = self.noise.sample()
         v = rotate(quaternion, linear_body)
         self._v_prev = self.velocity_world if self.velocity_world is not None else v
         self.velocity_world = v
         w, x, y, z = quaternion
-        sinp = 2.0 * (w * y - z * x)
-        if sinp > 1.0:
-            sinp = 1.0
-        elif sinp < -1.0:
-            sinp = -1.0
-        roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)) + n[6]
-        pitch = math.asin(sinp) + n[7]
-        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)) + n[8]
-        if not -math.pi < yaw <= math.pi:
+        roll, pitch, yaw = quat_to_euler(w, x, y, z)
+        roll += n[6]
+        pitch += n[7]
+        yaw += n[8]
+        if not -_PI < yaw <= _PI:
             yaw = math.atan2(math.sin(yaw), math.cos(yaw))
         q = euler_to_quat(roll, pitch, yaw)
         vel = (v[0] + n[3], v[1] + n[4], v[2] + n[5])

@@ -13,7 +13,7 @@ they agree on which ticks carry a setpoint; any other ``vehicle.dt`` is refused 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from crazyflie_sil.errors import ConfigError
 
@@ -34,16 +34,14 @@ class Timing:
     """The tick mapping of one plant step ``dt`` (one of :data:`PLANT_DTS`)."""
 
     dt: float = PLANT_DT
+    firmware_per_plant: int = field(init=False, compare=False)
+    """Firmware ticks per plant tick (2 at 2 ms, 1 at 1 ms)."""
 
     def __post_init__(self) -> None:
         if self.dt not in PLANT_DTS:
             raise ConfigError("vehicle.dt", f"must be 0.002 (the report's 2 ms) or 0.001 s, "
                               f"got {self.dt!r}")
-
-    @property
-    def firmware_per_plant(self) -> int:
-        """Firmware ticks per plant tick (2 at 2 ms, 1 at 1 ms)."""
-        return PLANT_DTS[self.dt]
+        object.__setattr__(self, "firmware_per_plant", PLANT_DTS[self.dt])  # frozen
 
     @property
     def dt_ns(self) -> int:
