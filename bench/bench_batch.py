@@ -6,9 +6,9 @@
 
 Every flight flies the plan with its own gains (the plan's Table 5 gains jittered by
 ±10 %) and its own noise seed, as a sweep would. Throughput = Σ simulated flight time /
-wall time of the whole ``run_batch`` call, median of ``--runs`` runs (worker processes and
-the compiled kernel are loaded before the first measured run, as the tuner reuses them;
-the kernel's compile time is measured separately, see below). Engines:
+wall time of the whole ``run_batch`` call, median of ``--runs`` runs (the compiled kernel
+is loaded before the first measured run, as the tuner reuses it; the kernel's compile time
+is measured separately, see below). Engines:
 
 * ``compiled`` — the numba kernel, one thread per core (``run_batch``'s default);
 * ``reference`` — the reference core flight by flight (only for N ≤ ``--reference-max``).

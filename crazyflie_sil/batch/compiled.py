@@ -234,7 +234,7 @@ class CompiledEngine:
                     or p.dt != self.pos_dt or p.is_yaw_angle):
                 raise NotImplementedError("compiled batch: position/velocity PIDs differ "
                                           "from the firmware's set-up")
-        for p in pids[6:]:  # what FirmwareController's inlined PIDs assume
+        for p in pids[6:]:  # what the kernel's attitude and rate PIDs assume
             if (p.enable_d_filter or p.output_limit != 0.0 or p.i_limit == 0.0
                     or p.dt != self.att_dt):
                 raise NotImplementedError("compiled batch: unexpected attitude PID set-up")

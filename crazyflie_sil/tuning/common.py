@@ -33,7 +33,7 @@ def add_common_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=None,
                    help="output directory (default runs/<date-time>_<command>_<plan>/)")
     p.add_argument("--workers", type=int, default=None,
-                   help="batch worker processes (default: automatic; 0 = this process)")
+                   help="threads flying the batch (default: one per core)")
 
 
 def load_setup(args: argparse.Namespace) -> tuple[RunConfig, FlightPlan, dict[str, Any]]:
