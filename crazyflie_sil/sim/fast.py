@@ -159,8 +159,8 @@ def _run_kernel(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> RunRes
         last[2] = int(rec["k"][-1])
 
     wall0 = time.perf_counter()
-    try:
-        summary = eng.fly_recorded(FLUSH_TICKS, sink if log is not None else lambda T: None)
+    try:  # unrecorded: the whole flight in one kernel call, as the batch flies it
+        summary = eng.fly_recorded(FLUSH_TICKS, sink) if log is not None else eng.run()[0]
     except BaseException:
         if log is not None:  # e.g. Ctrl-C between two kernel calls: the bag is closed
             log.close(last[2], {"status": "aborted"})
