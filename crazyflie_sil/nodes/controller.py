@@ -50,6 +50,7 @@ class ControllerNode(SimNode):
         self.pub_rate = self.publisher_for(S.rate_setpoint)
         self.pub_vel = self.publisher_for(S.velocity_setpoint)
         self.pub_thrust = self.publisher_for(S.thrust)
+        self._thrust_msg = self.enc.packer(S.thrust, "effort")
         self.pub_motors = self.publisher_for(S.motors)
         self.subscription_for(S.odom, self._on_odom)
         self.subscription_for(S.cmd_position, self._on_setpoint)
@@ -120,7 +121,7 @@ class ControllerNode(SimNode):
             fc.attitude_setpoint)))
         self.pub_rate.send(enc.vector_body(t, wire.firmware_angles_to_ros(
             fc.rate_setpoint)))
-        self.pub_thrust.send(enc.encode(S.thrust, t, effort=(fc.thrust,)))
+        self.pub_thrust.send(self._thrust_msg(t, fc.thrust))
         self.pub_motors.send(enc.motors(t, pwm))
         self.last = k
         self._est = None

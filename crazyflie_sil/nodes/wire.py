@@ -18,7 +18,7 @@ import importlib
 import json
 import math
 import struct
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from functools import cache
 from typing import Any
 
@@ -214,6 +214,20 @@ class Encoders:
         for slot, values in slots.items():
             struct.pack_into(f"<{len(values)}d", buf, tpl.off[slot], *values)
         return bytes(buf)
+
+    def packer(self, stream: Stream, slot: str, width: int = 1) -> Callable[..., bytes]:
+        """:meth:`encode` of one ``width``-double slot, prepared once for a hot path:
+        ``packer(STREAMS.thrust, "effort")(t_ns, thrust)``."""
+        tpl = self.template(stream)
+        pack = struct.Struct(f"<{width}d").pack_into
+        off = tpl.off[slot]
+
+        def encode(t_ns: int, *values: float) -> bytes:
+            buf = tpl.new(t_ns)
+            pack(buf, off, *values)
+            return bytes(buf)
+
+        return encode
 
     def clock(self, t_ns: int) -> bytes:
         return bytes(self._clock.new(t_ns))
