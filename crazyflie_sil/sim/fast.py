@@ -226,7 +226,8 @@ def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None,
                 reason = end.reason
                 break
             integrate(pwm)
-            end = end_of_flight(k, max_tick, False, plant.crashed, plan.timeout)
+            crashed = plant.crashed
+            end = end_of_flight(k, max_tick, False, crashed, plan.timeout) if crashed else None
             k += 1
             if end is not None:
                 commander.end(k, end.status)
