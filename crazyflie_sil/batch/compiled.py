@@ -82,17 +82,7 @@ _DEG = 180.0 / math.pi       # sim/onboard.py writes it so
 _DEG2RAD = math.pi / 180.0   # firmware/position_controller.py writes it so
 
 
-# Where each TELEMETRY field (crazyflie_sil/streams.py) sits in the kernel's rows: a field
-# added to the stream table needs its column here and its value in kernel._record.
-TELEMETRY_COLUMNS = {
-    "position": K.T_PX, "quaternion": K.T_QW, "linear": K.T_LX, "omega": K.T_WX,
-    "rotor_speed": K.T_RS1, "rotor_thrust": K.T_RT1, "est_position": K.T_EPX,
-    "est_orientation": K.T_EQW, "est_linear": K.T_ELX, "est_angular": K.T_EWX,
-    "velocity_world": K.T_VWX, "setpoint": K.T_SPX, "velocity_setpoint": K.T_VSPX,
-    "pwm": K.T_M1, "attitude_setpoint": K.T_ATT_R, "rate_setpoint": K.T_RATE_R,
-    "thrust": K.T_THRUST,
-}
-_missing = {name for name, _ in telemetry_fields()} ^ set(TELEMETRY_COLUMNS)
+_missing = {name for name, _ in telemetry_fields()} ^ set(K.TELEMETRY_COLUMNS)
 if _missing:  # pragma: no cover - a developer's slip, caught at import
     raise ImportError(f"batch.compiled: TELEMETRY fields without a kernel column (or the "
                       f"other way round): {sorted(_missing)}")
@@ -106,7 +96,7 @@ def _gather() -> tuple[int, np.ndarray]:
     cols = []
     for name, width in telemetry_fields():
         assert TELEMETRY.fields[name][1] == first + 8 * len(cols)  # no padding between
-        cols += range(TELEMETRY_COLUMNS[name], TELEMETRY_COLUMNS[name] + width)
+        cols += range(K.TELEMETRY_COLUMNS[name], K.TELEMETRY_COLUMNS[name] + width)
     assert first + 8 * len(cols) == TELEMETRY.itemsize
     return first // 8, np.array(cols)
 

@@ -146,6 +146,17 @@ NONFINITE, TILT, BOX_X, BOX_Y, BOX_Z = 1, 2, 3, 4, 5
  T_POS_TICK, T_SPX, T_SPY, T_SPZ, T_SPYAW, T_VSPX, T_VSPY, T_VSPZ, T_STATUS, T_INDEX
  ) = range(59)
 N_TEL = 59
+# Where each TELEMETRY field (crazyflie_sil/streams.py) sits in a row: a field added to
+# the stream table needs its column here and its value in _record (checked at import by
+# .compiled).
+TELEMETRY_COLUMNS = {
+    "position": T_PX, "quaternion": T_QW, "linear": T_LX, "omega": T_WX,
+    "rotor_speed": T_RS1, "rotor_thrust": T_RT1, "est_position": T_EPX,
+    "est_orientation": T_EQW, "est_linear": T_ELX, "est_angular": T_EWX,
+    "velocity_world": T_VWX, "setpoint": T_SPX, "velocity_setpoint": T_VSPX,
+    "pwm": T_M1, "attitude_setpoint": T_ATT_R, "rate_setpoint": T_RATE_R,
+    "thrust": T_THRUST,
+}
 
 _INT16_MAX = 32767
 _INT16_MAX_F = 32767.0
