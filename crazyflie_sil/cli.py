@@ -114,6 +114,8 @@ def cmd_salvage(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from crazyflie_sil.batch import ENGINES
+
     parser = argparse.ArgumentParser(prog="crazyflie-sil", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     fly = sub.add_parser("fly", help="fly a flight plan and record it")
@@ -121,7 +123,7 @@ def build_parser() -> argparse.ArgumentParser:
     how = fly.add_mutually_exclusive_group()
     how.add_argument("--fast", action="store_true",
                      help="the in-process fast path (no ROS): the compiled kernel")
-    fly.add_argument("--engine", default="auto", choices=("auto", "compiled", "reference"),
+    fly.add_argument("--engine", default="auto", choices=ENGINES,
                      help="with --fast: the compiled kernel (auto: when usable here) or the "
                      "pure-Python loop over the reference core")
     how.add_argument("--inprocess", action="store_true",

@@ -17,7 +17,6 @@ from crazyflie_sil.flight.plan import Waypoint, load_plan
 def no_kernel(monkeypatch):
     monkeypatch.setattr(batch, "_COMPILED", (False, "numba not importable (test)"))
     monkeypatch.setattr(batch, "_WARNED", False)
-    monkeypatch.setattr(fast, "_WARNED", [])
 
 
 def _plan():
@@ -45,7 +44,7 @@ def test_batch_falls_back_to_the_reference_core(no_kernel, capsys):
     params = [{}, {"posCtlPid.xKp": 2.5}]
     got = batch.run_batch(cfg, plan, params, [3, 4])
     assert got == batch.run_batch(cfg, plan, params, [3, 4], engine="reference")
-    assert "reference core" in capsys.readouterr().err
+    assert "reference core" in capsys.readouterr().err  # said once: not again below
     for r, p, s in zip(got, params, [3, 4], strict=True):
         one = fast.run_fast(load_config("lab4", None, s, p, plan.gains), plan, None,
                             record=False, engine="reference").to_dict()

@@ -36,7 +36,7 @@ from crazyflie_sil.flight.plan import FlightPlan
 
 from .summaries import ProgressFn, check_seeds, flight_params, summary_metrics
 
-__all__ = ["ENGINES", "compiled_available", "flight_params", "run_batch"]
+__all__ = ["ENGINES", "compiled_available", "flight_params", "pick_engine", "run_batch"]
 
 ENGINES = ("auto", "compiled", "reference")
 
@@ -61,6 +61,29 @@ def compiled_available() -> tuple[bool, str]:
     return _COMPILED
 
 
+def pick_engine(engine: str) -> str:
+    """``"compiled"`` or ``"reference"`` for ``engine`` (one of :data:`ENGINES`), for the fast
+    path and the batch alike: ``"auto"`` takes the kernel when :func:`compiled_available`,
+    else says once per process why not and takes the reference core. ValueError for an
+    unknown name, RuntimeError for ``"compiled"`` when the kernel is not usable."""
+    global _WARNED
+    if engine not in ENGINES:
+        raise ValueError(f"engine: must be one of {', '.join(map(repr, ENGINES))}, "
+                         f"got {engine!r}")
+    if engine == "reference":
+        return engine
+    ok, why = compiled_available()
+    if ok:
+        return "compiled"
+    if engine == "compiled":
+        raise RuntimeError(f"engine 'compiled' is not available: {why}")
+    if not _WARNED:
+        _WARNED = True
+        print(f"crazyflie-sil: the compiled kernel is not usable here ({why}); "
+              f"flying the reference core", file=sys.stderr)
+    return "reference"
+
+
 def run_batch(cfg: RunConfig, plan: FlightPlan, params: Sequence[Mapping[str, float]],
               seeds: Sequence[int], *, workers: int | None = None,
               progress: ProgressFn | None = None,
@@ -76,8 +99,7 @@ def run_batch(cfg: RunConfig, plan: FlightPlan, params: Sequence[Mapping[str, fl
     :class:`~crazyflie_sil.errors.ConfigError` for a bad parameter or seed, and RuntimeError
     for ``engine="compiled"`` when it is not available.
     """
-    global _WARNED
-    if engine not in ENGINES:
+    if engine not in ENGINES:  # before the validation below, as pick_engine would
         raise ValueError(f"engine: must be one of {', '.join(map(repr, ENGINES))}, "
                          f"got {engine!r}")
     if len(params) != len(seeds):
@@ -91,20 +113,12 @@ def run_batch(cfg: RunConfig, plan: FlightPlan, params: Sequence[Mapping[str, fl
     trees = [flight_params(cfg, plan, p) for p in params]
     if not seeds:
         return []
-    if engine in ("auto", "compiled"):
-        ok, why = compiled_available()
-        if ok:
-            from .compiled import CompiledEngine
+    if pick_engine(engine) == "compiled":
+        from .compiled import CompiledEngine
 
-            threads = None if workers is None else max(1, int(workers))
-            return CompiledEngine(cfg, plan, params, seeds, threads=threads,
-                                  trees=trees).run(progress)
-        if engine == "compiled":
-            raise RuntimeError(f"engine 'compiled' is not available: {why}")
-        if not _WARNED:
-            _WARNED = True
-            print(f"crazyflie-sil: the compiled kernel is not usable ({why}); "
-                  f"flying the batch on the reference core", file=sys.stderr)
+        threads = None if workers is None else max(1, int(workers))
+        return CompiledEngine(cfg, plan, params, seeds, threads=threads,
+                              trees=trees).run(progress)
     out = [_fly_reference(cfg, plan, p, t, s) for p, t, s in zip(params, trees, seeds,
                                                                   strict=True)]
     if progress is not None:

@@ -2,7 +2,7 @@
 
 Two engines fly it, with equal streams (tested with ``==``):
 
-* ``"compiled"`` (the default when the kernel is usable, :func:`kernel_usable`): the compiled
+* ``"compiled"`` (the default when the kernel is usable, ``batch.pick_engine``): the compiled
   kernel (``batch/kernel.py``) flies the flight ``FLUSH_TICKS`` ticks per call and hands
   back each tick's telemetry rows, which :class:`TickLog` encodes as whole blocks;
 * ``"reference"``: one plain loop over the same core objects the ROS nodes wrap
@@ -17,7 +17,6 @@ Two engines fly it, with equal streams (tested with ``==``):
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from crazyflie_sil.batch import pick_engine
 from crazyflie_sil.batch.summaries import MetricsProbe
 from crazyflie_sil.config import RunConfig
 from crazyflie_sil.flight.commander import COMPLETE, Commander
@@ -36,37 +36,6 @@ from crazyflie_sil.sensing.estimator import Sensors
 from crazyflie_sil.sim.onboard import OnboardController
 from crazyflie_sil.sim.recording import FLUSH_TICKS, TickLog
 from crazyflie_sil.sim.timing import timing
-
-ENGINES = ("auto", "compiled", "reference")
-_WARNED: list[str] = []
-
-
-def kernel_usable() -> tuple[bool, str]:
-    """(usable, why not) for the compiled kernel here (numba importable, exactness checks)."""
-    from crazyflie_sil.batch import compiled_available
-
-    return compiled_available()
-
-
-def pick_engine(engine: str) -> str:
-    """``"compiled"`` or ``"reference"`` for ``engine``; ``"auto"`` falls back to the
-    reference core (saying so once per process) when the kernel is not usable here."""
-    if engine not in ENGINES:
-        from crazyflie_sil.errors import ConfigError
-
-        raise ConfigError("--engine", f"must be one of {', '.join(ENGINES)}, got {engine!r}")
-    if engine == "reference":
-        return engine
-    ok, why = kernel_usable()
-    if ok:
-        return "compiled"
-    if engine == "compiled":
-        raise RuntimeError(f"engine 'compiled' is not available: {why}")
-    if not _WARNED:
-        _WARNED.append(why)
-        print(f"crazyflie-sil: the compiled kernel is not usable ({why}); "
-              f"flying the reference core", file=sys.stderr)
-    return "reference"
 
 
 @dataclass
@@ -105,7 +74,7 @@ def run_fast(cfg: RunConfig, plan: FlightPlan, out: Path | str | None = None,
     ``engine``: ``"auto"``, ``"compiled"`` or ``"reference"`` (module docstring)."""
     log = TickLog(Path(out), cfg, plan, namespace) if (record and out is not None) else None
     try:
-        if pick_engine(engine) == "compiled":
+        if pick_engine(engine) == "compiled":  # the batch's choice, one warning per process
             return _run_kernel(cfg, plan, log)
         return _run_reference(cfg, plan, log)
     finally:
