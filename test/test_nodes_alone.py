@@ -31,7 +31,9 @@ from crazyflie_sil.nodes.sensors import SensorsNode
 from crazyflie_sil.nodes.testing import private_domain, ros_context, spin_until
 from crazyflie_sil.sensing.estimator import OdomFields, Sensors, truth_fields
 from crazyflie_sil.sim.onboard import OnboardController
-from crazyflie_sil.sim.timing import is_position_tick
+from crazyflie_sil.sim.timing import Timing
+
+_POS = Timing().is_position_tick  # the 2 ms plant's position ticks
 
 pytestmark = [pytest.mark.graph,
               pytest.mark.filterwarnings("ignore:module 'sre_:DeprecationWarning")]
@@ -343,7 +345,7 @@ def test_controller_waits_for_the_setpoint_on_position_ticks(ros):
     expected = []
     for k in range(6):
         peer.pub[wire.ODOM].publish(_odom_msg(k, 0.01 * k))
-        if is_position_tick(k):
+        if _POS(k):
             spin_until(ex, lambda: ctrl._est is not None, what=f"odom {k}")
             for _ in range(20):  # no motors for a position tick without its setpoint
                 ex.spin_once(timeout_sec=0.01)
@@ -379,7 +381,7 @@ def test_commander_setpoints_status_and_end_on_a_crash(ros, tmp_path):
     spin_until(ex, lambda: cmd.last == 11 and len(peer.got[wire.CMD_POSITION]) == 2
                and peer.got[wire.FLIGHT_STATUS], what="12 estimates answered")
     stamps = [_stamp(m) for m in peer.got[wire.CMD_POSITION]]
-    assert stamps == [k * DT_NS for k in range(12) if is_position_tick(k)]
+    assert stamps == [k * DT_NS for k in range(12) if _POS(k)]
     assert peer.got[wire.CMD_POSITION][0].pose.position.z == 0.3
     end = {"state": "ended", "cause": "crashed", "reason": "tilt past 90 deg", "tick": 12,
            "t": 0.024}

@@ -16,7 +16,7 @@ import pytest
 from crazyflie_sil.config import load_config
 from crazyflie_sil.flight.plan import load_plan
 from crazyflie_sil.sim.recording import FLUSH_TICKS, BlockEncoder, TickLog
-from crazyflie_sil.sim.timing import is_position_tick
+from crazyflie_sil.sim.timing import Timing
 from crazyflie_sil.streams import (
     POSITION_TICK,
     ROLES,
@@ -27,6 +27,8 @@ from crazyflie_sil.streams import (
     telemetry_fields,
 )
 from crazyflie_sil.topics import Topics
+
+_POS = Timing().is_position_tick  # the 2 ms plant's position ticks
 
 
 def test_topics_are_the_table_in_a_namespace():
@@ -71,7 +73,7 @@ def _rows(n: int) -> np.ndarray:
     rng = np.random.default_rng(3)
     rows = np.zeros(n, TELEMETRY)
     rows["k"] = np.arange(n)
-    rows["position_tick"] = [is_position_tick(k) for k in range(n)]
+    rows["position_tick"] = [_POS(k) for k in range(n)]
     for name, width in telemetry_fields():
         rows[name] = rng.normal(size=(n, width) if width > 1 else n)
     rows["setpoint"][:, 3] = rng.uniform(-180, 180, n)

@@ -59,7 +59,6 @@ from .summaries import (
     ProgressFn,
     check_seeds,
     crash_reason,
-    first_position_tick,
     flight_params,
     flight_summary,
     waypoint_directions,
@@ -162,7 +161,7 @@ class CompiledEngine:
         # ``trees``: the flights' full parameter trees, when the caller has validated them
         self.full = (list(trees) if trees is not None and len(trees) == self.n
                      else [flight_params(cfg, plan, p) for p in self.overrides])
-        try:  # the scalar controller validates the gyro cutoff: the same error
+        try:  # the reference controller validates the gyro cutoff: the same error
             FirmwareController(cfg.firmware_variant, self.full[0] if self.full else None,
                                cfg.gyro_lpf_hz)
         except ValueError as exc:
@@ -202,7 +201,7 @@ class CompiledEngine:
         self._stage_rows(f0)  # flight 0's checks now, before any flight flies
 
     def _stage_rows(self, f: dict[str, float]) -> tuple[np.ndarray, tuple[float, ...], int]:
-        """(gains, limits, idle thrust) of one parameter tree, read from the scalar stage
+        """(gains, limits, idle thrust) of one parameter tree, read from the reference stage
         objects built from it (so derived limits like ``max(zVelMax, 0.5)·1.1`` are the
         core's), checking what the kernel hard-codes; cached per tree (e.g. a tuner's K
         seeds of one candidate)."""
@@ -274,7 +273,7 @@ class CompiledEngine:
             gravity=body.gravity, drag=body.has_drag, dkx=dkx, dky=dky, dkz=dkz,
             mg=plant.weight, bb_xy=vp.bbox_xy, bb_z=vp.bbox_z,
             gm_a=gm_a, tol2=plan.tolerance * plan.tolerance, yaw_sp=plan.yaw_deg,
-            max_tick=last_tick(plan.timeout, dt), k_first=first_position_tick(dt),
+            max_tick=last_tick(plan.timeout, dt), k_first=timing(dt).first_position_tick,
             deg=_DEG, deg2rad=_DEG2RAD, fw_n=timing(dt).firmware_per_plant,
             rpm_to_rad=RPM_TO_RAD_S, two=2.0)
 

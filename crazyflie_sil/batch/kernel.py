@@ -12,11 +12,13 @@ C-library calls cost (~0.2 µs here at a quiet moment: ~45 % ``atan2``/``asin``/
 out again operation by operation, in the same order and association, on float64:
 ``SensorNoise.sample`` (numpy's PCG64 and ziggurat, below), ``Sensors.measure``
 (``quat_to_euler``, ``euler_to_quat``, ``rotate_inverse``), ``OnboardController.step``,
-``FirmwareController.step`` (gyro low-pass, the attitude and rate PIDs as it inlines
-them), ``PositionController20xx.update`` with ``Pid20xx.update`` and ``Lpf2p.apply``, the
+``FirmwareController.step`` (gyro low-pass, ``AttitudeController`` with its attitude and
+rate PIDs), ``PositionController20xx.update`` with ``Pid20xx.update`` and ``Lpf2p.apply``, the
 integer mixers of ``power_distribution``, ``MotorModel.update``,
-``RigidBody.step_euler``/``step_rk4``, ``Plant.step`` (ground contact, crash check) and
-``Commander.update``. That gives the core's bits because
+``RigidBody.step_euler``/``step_rk4`` (``rigid_body.drag_acceleration`` is the reference
+function itself, compiled), ``Plant.step`` (ground contact, crash check) and
+``Commander.update``; a plant tick runs ``sim/timing``'s firmware ticks in turn. That gives
+the core's bits because
 
 * IEEE 754 rounds +, −, ×, ÷ and sqrt identically here and in CPython floats, and nothing
   is compiled with ``fastmath``: LLVM may then neither reassociate nor contract ``a·b + c``
@@ -27,8 +29,9 @@ integer mixers of ``power_distribution``, ``MotorModel.update``,
   into a ``sincos`` call, which in glibc gives ``sin``'s and ``cos``'s bits. Checked at
   run time, not assumed (:func:`~.compiled.kernel_trig_is_exact`);
 * integer steps are the core's: ``int(v)`` truncations (int16 saturation, the mixer's
-  ``int(thrust)``), mixing on int64 as the core mixes on Python ints, and no ``x ** 2``
-  (``pow``) in the core's hot path;
+  ``int(thrust)``), mixing on int64 as the core mixes on Python ints; the only ``x ** 2``
+  of the core (``MotorModel.thrust``, recorded rotor thrust) is the C library's ``pow``
+  with a run-time exponent (a literal 2.0 LLVM would turn into x·x, which differs);
 * nothing is skipped: terms with a zero gain are computed (so signed zeros match), and the
   NaN guards of the PIDs and filters are kept;
 * ``error_model="numpy"``: a float division by zero gives inf/NaN instead of raising. The
@@ -77,7 +80,10 @@ from llvmlite import ir
 from numba import njit, prange, types
 from numba.extending import intrinsic
 
+from crazyflie_sil.batch.summaries import BOX_X, BOX_Y, BOX_Z, NONFINITE, TILT
 from crazyflie_sil.flight.status import Status
+from crazyflie_sil.model.rigid_body import drag_acceleration
+from crazyflie_sil.sim.timing import ATTITUDE_DIVIDER, POSITION_DIVIDER
 
 try:  # numpy's ziggurat tables, as numba's port of Generator.standard_normal uses them
     from numba.np.random._constants import fi_double as _FI
@@ -133,8 +139,7 @@ N_LIMITS = 4
 # status codes: the Status enum's (flight/status.py; the numba code stores integers)
 WAITING, FLYING, COMPLETE, CRASHED, TIMEOUT = (s.code for s in (
     Status.WAITING, Status.FLYING, Status.COMPLETE, Status.CRASHED, Status.TIMEOUT))
-# crash codes (Plant._check_crash order)
-NONFINITE, TILT, BOX_X, BOX_Y, BOX_Z = 1, 2, 3, 4, 5
+# crash codes (Plant._check_crash order): NONFINITE … BOX_Z, from .summaries
 
 # ---------------------------------------------------------------- telemetry T[row, :]
 # One row per plant tick of lane 0, when the caller records (``fly --fast``): what the
@@ -641,6 +646,17 @@ def _thrust_zero(B: np.ndarray, BI: np.ndarray, ln: int, new: bool) -> None:
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def _thrust_zero_idle(B: np.ndarray, BI: np.ndarray, ln: int, new: bool) -> None:
+    """Thrust 0: :func:`_thrust_zero`, and the motors at the mixer's output for thrust 0."""
+    _thrust_zero(B, BI, ln, new)
+    m = BI[_IDLE * LN + ln]
+    BI[_M0 * LN + ln] = m
+    BI[(_M0 + 1) * LN + ln] = m
+    BI[(_M0 + 2) * LN + ln] = m
+    BI[(_M0 + 3) * LN + ln] = m
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def _lanes_position(B: np.ndarray, nv: int, c: Constants) -> None:
     """``PositionController2021/2026.update`` (modeAbs on all axes, world-frame velocity
     setpoint 0) for every lane, from ``_SPX…`` and the estimate, ``_COSYAW``/``_SINYAW``
@@ -823,25 +839,9 @@ def _lanes_rates_and_mix(B: np.ndarray, BI: np.ndarray, nv: int, c: Constants) -
 
 
 # ================================================================ plant pieces (scalars)
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _drag_acc(w: float, x: float, y: float, z: float, vx: float, vy: float, vz: float,
-              cx: float, cy: float, cz: float) -> tuple[float, float, float]:
-    """``rigid_body.drag_acceleration``: R(q)·diag(c)·R(q)ᵀ·v."""
-    r11 = 1.0 - 2.0 * (y * y + z * z)
-    r12 = 2.0 * (x * y - w * z)
-    r13 = 2.0 * (x * z + w * y)
-    r21 = 2.0 * (x * y + w * z)
-    r22 = 1.0 - 2.0 * (x * x + z * z)
-    r23 = 2.0 * (y * z - w * x)
-    r31 = 2.0 * (x * z - w * y)
-    r32 = 2.0 * (y * z + w * x)
-    r33 = 1.0 - 2.0 * (x * x + y * y)
-    bx = cx * (r11 * vx + r21 * vy + r31 * vz)
-    by = cy * (r12 * vx + r22 * vy + r32 * vz)
-    bz = cz * (r13 * vx + r23 * vy + r33 * vz)
-    return (r11 * bx + r12 * by + r13 * bz,
-            r21 * bx + r22 * by + r23 * bz,
-            r31 * bx + r32 * by + r33 * bz)
+_drag_acc = njit(cache=True, nogil=True, error_model="numpy", inline="always")(
+    drag_acceleration)
+"""``rigid_body.drag_acceleration`` itself, compiled (plain float arithmetic)."""
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -1356,24 +1356,19 @@ def _firmware_tick(B: np.ndarray, BI: np.ndarray, nv: int, nl: int, alive: np.nd
                 BI[PREV_MODE * LN + ln] = 1 if has_sp else 0
                 _reinitialize(B, ln, B[_EPX * LN + ln], B[_EPY * LN + ln], B[_EPZ * LN + ln],
                               B[_ATT_R * LN + ln], B[_ATT_P * LN + ln], B[_ATT_Y * LN + ln])
-    if tick % 2 != 0:
+    if tick % ATTITUDE_DIVIDER != 0:
         # not an attitude tick: thrust, controls and motors are the last tick's, unless
         # the thrust is 0 (then reset, motors at the mixer's output for thrust 0)
         for ln in range(nl):
             if alive[ln] and B[THRUST * LN + ln] == 0.0:
-                _thrust_zero(B, BI, ln, new)
-                m = BI[_IDLE * LN + ln]
-                BI[_M0 * LN + ln] = m
-                BI[(_M0 + 1) * LN + ln] = m
-                BI[(_M0 + 2) * LN + ln] = m
-                BI[(_M0 + 3) * LN + ln] = m
+                _thrust_zero_idle(B, BI, ln, new)
         return
     if has_sp:
         for ln in range(nv):
             B[YAW_SP * LN + ln] = c.yaw_sp
     # position and velocity PIDs on every 10th tick (these always have a setpoint: the
     # commander gives the first one on the first of them)
-    if tick % 10 == 0:
+    if tick % POSITION_DIVIDER == 0:
         _lanes_position(B, nv, c)
     if not has_sp:  # manual overrides with the null setpoint
         for ln in range(nv):
@@ -1386,12 +1381,7 @@ def _firmware_tick(B: np.ndarray, BI: np.ndarray, nv: int, nl: int, alive: np.nd
             continue
         thrust = B[THRUST * LN + ln]
         if thrust == 0.0:
-            _thrust_zero(B, BI, ln, new)
-            m = BI[_IDLE * LN + ln]   # the mixer's output for thrust 0
-            BI[_M0 * LN + ln] = m
-            BI[(_M0 + 1) * LN + ln] = m
-            BI[(_M0 + 2) * LN + ln] = m
-            BI[(_M0 + 3) * LN + ln] = m
+            _thrust_zero_idle(B, BI, ln, new)
         elif not (0.0 <= thrust < _THRUST_FAST):
             m1, m2, m3, m4 = _mix(new, thrust, BI[C_ROLL * LN + ln],
                                   BI[C_PITCH * LN + ln], BI[C_YAW * LN + ln],
@@ -1528,7 +1518,7 @@ def _fly_lanes(
             break
         nv = _lanes_in_use(alive, nl)
         k = k0 + r
-        position_tick = (fw_n * k + fw_n) % 10 == 0
+        position_tick = (fw_n * k + fw_n) % POSITION_DIVIDER == 0  # Timing.is_position_tick
         has_sp = k >= k_first  # run_fast: no setpoint before the first position tick
         # ---- SensorNoise.sample: the next row of 12 normals per lane
         if c.inline_noise:

@@ -19,7 +19,7 @@ from crazyflie_sil.firmware import default_params, validate_params
 from crazyflie_sil.flight.plan import FlightPlan
 from crazyflie_sil.sim.timing import timing
 
-__all__ = ["ProgressFn", "check_seeds", "crash_reason", "first_position_tick", "flight_params",
+__all__ = ["ProgressFn", "check_seeds", "crash_reason", "flight_params",
            "flight_summary", "summary_metrics", "waypoint_directions"]
 
 # crash codes (Plant._check_crash order), as the kernel reports them
@@ -53,12 +53,6 @@ def flight_params(cfg: RunConfig, plan: FlightPlan, overrides: Mapping[str, Any]
     full = default_params(cfg.firmware_variant)
     full.update(checked)
     return full
-
-
-def first_position_tick(dt: float = 0.002) -> int:
-    """The first plant tick with a position update: the first setpoint (``run_fast`` has
-    none before it, so the firmware sees the null setpoint)."""
-    return timing(dt).first_position_tick
 
 
 def waypoint_directions(plan: FlightPlan) -> np.ndarray:
@@ -148,7 +142,7 @@ class MetricsProbe:
     def __init__(self, plan: FlightPlan, dt: float) -> None:
         self.wps = [w.position for w in plan.waypoints]
         self.dirs = waypoint_directions(plan).tolist()
-        self.k_first = first_position_tick(dt)
+        self.k_first = timing(dt).first_position_tick
         self.overshoot = [0.0] * len(self.wps)
         self.xy2max = 0.0
 

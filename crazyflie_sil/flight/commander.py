@@ -21,6 +21,13 @@ WAITING, FLYING = Status.WAITING, Status.FLYING
 COMPLETE, CRASHED, TIMEOUT = Status.COMPLETE, Status.CRASHED, Status.TIMEOUT
 
 
+def status_text(status: Status, index: int, n_waypoints: int, t: float) -> str:
+    """The flight_status message: compact JSON a human and a tool can both read (also what
+    the kernel's flight reports, from its status code and waypoint index)."""
+    return json.dumps({"status": Status(status).value, "waypoint": min(index + 1, n_waypoints),
+                       "of": n_waypoints, "t": round(t, 6)})
+
+
 @dataclass
 class WaypointRecord:
     index: int
@@ -126,10 +133,8 @@ class Commander:
             self.t_end = tick * self.dt
 
     def status_text(self, t: float) -> str:
-        """The flight_status message: compact JSON a human and a tool can both read."""
-        n = len(self.records)
-        return json.dumps({"status": self.status.value, "waypoint": min(self.index + 1, n),
-                           "of": n, "t": round(t, 6)})
+        """The flight_status message of the commander's state at time ``t``."""
+        return status_text(self.status, self.index, len(self.records), t)
 
     def summary(self) -> dict:
         """Status, flight time and time per waypoint, as plain data."""

@@ -28,6 +28,7 @@ from crazyflie_sil.batch import pick_engine
 from crazyflie_sil.batch.summaries import MetricsProbe
 from crazyflie_sil.config import RunConfig
 from crazyflie_sil.flight.commander import COMPLETE, Commander
+from crazyflie_sil.flight.commander import status_text as flight_status_text
 from crazyflie_sil.flight.plan import FlightPlan
 from crazyflie_sil.flight.status import Status, end_of_flight, last_tick
 from crazyflie_sil.model import Plant
@@ -101,12 +102,12 @@ def _run_kernel(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> RunRes
 
     eng = CompiledEngine(cfg, plan, [{}], [cfg.seed], threads=1)
     tm = timing(cfg.vehicle.dt)
-    text = Commander(plan, cfg.vehicle.dt)  # formats flight_status as the reference does
     last = [K.WAITING, 0, 0]  # status, waypoint index, tick of the last row recorded
 
+    n_wp = len(plan.waypoints)
+
     def status_text(code: int, index: int, k: int) -> str:
-        text.status, text.index = Status.of_code(code), index
-        return text.status_text(k * tm.dt)
+        return flight_status_text(Status.of_code(code), index, n_wp, k * tm.dt)
 
     def sink(T: np.ndarray) -> None:
         assert log is not None

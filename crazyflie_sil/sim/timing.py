@@ -16,15 +16,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from crazyflie_sil.errors import ConfigError
+from crazyflie_sil.firmware.controller import ATTITUDE_DIVIDER, POSITION_DIVIDER, RATE_MAIN_LOOP
 
-FIRMWARE_RATE = 1000
-"""Hz, the firmware's stabilizer loop (firmware.md §1)."""
-POSITION_DIVIDER = 10
-"""Firmware ticks per position/velocity update (100 Hz)."""
-ATTITUDE_DIVIDER = 2
-"""Firmware ticks per attitude/rate update (500 Hz)."""
-PLANT_DTS = {0.002: 2, 0.001: 1}
-"""The plant steps the simulator supports (s) → firmware ticks per plant tick."""
+__all__ = ["ATTITUDE_DIVIDER", "PLANT_DT", "PLANT_DTS", "POSITION_DIVIDER", "Timing",
+           "timing"]
+
+PLANT_DTS = {dt: round(dt * RATE_MAIN_LOOP) for dt in (0.002, 0.001)}
+"""The plant steps the simulator supports (s) → firmware ticks per plant tick (2, 1); the
+firmware's rates and dividers are its own (``firmware/controller.py``)."""
 PLANT_DT = 0.002
 """The report's plant tick (the default)."""
 
@@ -76,21 +75,3 @@ class Timing:
 def timing(dt: float) -> Timing:
     """The :class:`Timing` of plant step ``dt``; ConfigError naming ``vehicle.dt`` otherwise."""
     return Timing(float(dt))
-
-
-_DEFAULT = Timing()
-
-
-def firmware_ticks(k: int, dt: float = PLANT_DT) -> range:
-    """The firmware ticks run for plant tick ``k``."""
-    return (_DEFAULT if dt == PLANT_DT else timing(dt)).firmware_ticks(k)
-
-
-def is_position_tick(k: int, dt: float = PLANT_DT) -> bool:
-    """True when plant tick ``k`` runs the 100 Hz position/velocity stage."""
-    return (_DEFAULT if dt == PLANT_DT else timing(dt)).is_position_tick(k)
-
-
-def stamp_ns(k: int, dt: float = PLANT_DT) -> int:
-    """Simulated time of plant tick ``k`` in integer nanoseconds (exact, no float drift)."""
-    return k * round(dt * 1e9)
