@@ -126,7 +126,6 @@ def _f(name: str, slot: str, width: int, convert: str = "") -> Field:
     return Field(name, slot, width, convert)
 
 
-_ODOM_SLOTS = ("position", "orientation", "linear", "angular")
 
 _TABLE = (
     Stream("clock", "/clock", CLOCK, TICK, "plant",
@@ -226,13 +225,6 @@ class _Streams:
 
     def __len__(self) -> int:
         return len(self._table)
-
-    def by_topic(self, topic: str) -> Stream:
-        """The stream of a relative (or absolute, like ``/clock``) topic name."""
-        for s in self._table:
-            if s.topic == topic:
-                return s
-        raise KeyError(topic)
 
     def recorded(self, graph: bool) -> tuple[Stream, ...]:
         """What a bag holds: the fast path's (``graph`` False) or the node graph's."""

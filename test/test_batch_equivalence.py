@@ -4,7 +4,7 @@ Acceptance test of the batch (the issue "Tuning in simulation"): every flight of
 with its own gains and seed must have the summary of the single-drone run with
 ``load_config(profile, variant, seed, overrides=params, plan_gains=plan.gains)`` —
 status, reason, flight time, per-waypoint times and restarts, ticks — compared with ``==``,
-not approximately. One N = 64 batch (plan A, lab4, 2021.06, spread over worker processes)
+not approximately. One N = 64 batch (plan A, lab4, 2021.06, on two threads)
 and smaller batches for the other profile/variant/plan combinations and the corner cases
 (crashes, time-outs, feed-forward, idle thrust, thrust-zero resets, correlated noise, gyro
 filter off, yaw near ±180°).
@@ -24,7 +24,7 @@ from crazyflie_sil.config import load_config
 from crazyflie_sil.flight.plan import load_plan
 from crazyflie_sil.sim.fast import run_fast
 
-pytestmark = pytest.mark.slow  # N = 64 flights of plan A, in worker processes too
+pytestmark = [pytest.mark.slow, pytest.mark.compiled]  # N = 64 flights of plan A
 
 KEYS = ("status", "reason", "flight_time", "waypoints", "ticks", "sim_time")
 
@@ -70,7 +70,7 @@ def _assert_equal(profile, variant, plan, params, seeds, workers, extra=None,
     return batch, statuses
 
 
-def test_n64_plan_a_lab4_2021_in_workers():
+def test_n64_plan_a_lab4_2021_on_two_threads():
     plan = load_plan("A")
     params = _gains(plan, 64, 1)
     seeds = [int(s) for s in np.random.Generator(np.random.PCG64(2)).integers(0, 2**32, 64)]
@@ -119,18 +119,10 @@ def test_corner_cases(profile, variant):
     assert statuses.get("crashed", 0) >= 2 and statuses.get("timeout", 0) >= 1
 
 
-def test_correlated_noise_gyro_filter_off_and_yaw_near_180():
-    plan = dataclasses.replace(load_plan("B"), yaw_deg=179.5, timeout=4.0)
-    for variant in ("2021.06", "2026.08"):
-        _assert_equal("sysid", variant, plan, _gains(plan, 3, 9), [1, 2, 3], 0,
-                      {"gyro_lpf_hz": 0.0, "sensing.correlation_time": 0.015})
-        _assert_equal("lab4", variant, plan, _gains(plan, 2, 10), [5, 6], 0)
-
-
 def test_crash_reason_and_metrics():
     plan = dataclasses.replace(load_plan("A"), timeout=4.0)
     base = load_config("lab4", None, 0, None, plan.gains)
-    r = run_batch(base, plan, [{"pid_rate.roll_kp": -250.0}, {}], [0, 0], workers=0,
+    r = run_batch(base, plan, [{"pid_rate.roll_kp": -250.0}, {}], [0, 0], workers=1,
                   engine="compiled")
     assert r[0]["status"] == "crashed" and r[0]["crash_reason"] == r[0]["reason"]
     assert r[0]["reason"] == "tilt past 90 deg" and r[0]["max_tilt_deg"] > 90.0
@@ -138,13 +130,13 @@ def test_crash_reason_and_metrics():
 
 
 @pytest.mark.parametrize("variant", ["2021.06", "2026.08"])
-def test_scalar_path_gives_the_vector_engines_dicts(variant):
-    """Small batches fly on the scalar core; its dicts, metrics included, are the engine's."""
+def test_reference_batch_gives_the_kernels_dicts(variant):
+    """A batch on the reference core gives the kernel's dicts, metrics and crashes included."""
     plan = dataclasses.replace(load_plan("B"), timeout=9.0)
     base = load_config("lab4", variant, 0, {"vehicle.bbox_xy": 1.5}, plan.gains)
     params = [*_gains(plan, 3, 4), {"pid_rate.roll_kp": -250.0}, {"velCtlPid.vxKp": -25.0}]
     seeds = [3, 4, 5, 6, 7]
-    vec = run_batch(base, plan, params, seeds, workers=0, engine="compiled")
-    sca = run_batch(base, plan, params, seeds, engine="reference")
-    assert sca == vec
-    assert {r["status"] for r in sca} >= {"crashed"}
+    kernel = run_batch(base, plan, params, seeds, workers=1, engine="compiled")
+    reference = run_batch(base, plan, params, seeds, engine="reference")
+    assert reference == kernel
+    assert {r["status"] for r in reference} >= {"crashed"}

@@ -21,11 +21,12 @@ import yaml
 
 from crazyflie_sil.flight.commander import CRASHED, Commander
 from crazyflie_sil.flight.plan import FlightPlan, Waypoint
+from crazyflie_sil.sim.timing import Timing
 
 G = 9.81
 HOVER_PWM = 41600.0
 DT = 0.002
-POS_EVERY = 5  # position ticks: k = 4, 9, 14, … (sim/timing.py)
+_TIMING = Timing(DT)
 
 
 def plan_a(repeat: int = 1, hold: float = 1.0) -> FlightPlan:
@@ -91,7 +92,7 @@ def fly_synthetic(plan: FlightPlan | None = None, *, wn: float = 3.0, zeta: floa
     k = 0
     while True:
         est = x + (rng.normal(0.0, noise_std, 3) if noise_std > 0 else 0.0)
-        if (k + 1) % POS_EVERY == 0:
+        if _TIMING.is_position_tick(k):
             if cmd.update(k, (float(est[0]), float(est[1]), float(est[2]))):
                 status.append((k * DT, cmd.status_text(k * DT)))
             sp = np.array(cmd.setpoint()[:3])
@@ -153,7 +154,7 @@ def write_synthetic_bag(path: Path, flight: SyntheticFlight | None = None, *,
     for name in TELEMETRY.names[2:]:
         rows[name] = np.nan
     rows["k"] = np.arange(n)
-    rows["position_tick"] = (rows["k"] + 1) % POS_EVERY == 0
+    rows["position_tick"] = [_TIMING.is_position_tick(k) for k in rows["k"].tolist()]
     rows["position"], rows["quaternion"], rows["omega"] = f.pos, f.quat, f.omega
     rows["linear"] = rows["est_linear"] = _world_to_body(f.quat, f.vel)
     rows["velocity_world"] = f.vel
@@ -189,7 +190,7 @@ def write_synthetic_bag(path: Path, flight: SyntheticFlight | None = None, *,
         for lo in range(0, n, block):
             for stream, times, data in encoder.encode(rows[lo:lo + block]):
                 sink.write_many(stream.absolute(namespace), times, data)
-            hi_ns = (lo + block) * round(DT * 1e9)
+            hi_ns = _TIMING.stamp_ns(lo + block)
             while status and round(status[0][0] * 1e9) < hi_ns:
                 ts, text = status.pop(0)
                 sink.write(topics.flight_status, round(ts * 1e9), cdr.encode_string(text))
@@ -198,7 +199,7 @@ def write_synthetic_bag(path: Path, flight: SyntheticFlight | None = None, *,
             end = dict(start, phase="end", result_yaml=yaml.safe_dump(
                 f.summary | {"reason": "" if f.summary["status"] != CRASHED else "synthetic"},
                 sort_keys=False))
-            sink.write(topics.run_record, (n - 1) * round(DT * 1e9), encode_run_record(**end))
+            sink.write(topics.run_record, _TIMING.stamp_ns(n - 1), encode_run_record(**end))
     finally:
         sink.close()
     return path

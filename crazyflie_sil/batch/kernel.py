@@ -2,11 +2,10 @@
 
 The project's second implementation of the per-tick maths (the first, the reference, is the
 readable core the nodes run): it flies ``fly --fast`` (one flight, with its per-tick
-telemetry rows) and the batch (sweeps, tuning). Why compiled: CPython spends ~20 µs per
-tick on the reference's calls; here a flight-tick costs what its arithmetic and its nine
-C-library calls cost (~0.2 µs here at a quiet moment: ~45 % ``atan2``/``asin``/``sincos``,
-~25 % the 12 normals, the rest the vectorised arithmetic of estimator, firmware and plant).
-:mod:`.compiled` drives this module (threads, the recorded flight, summaries).
+telemetry rows) and the batch (sweeps, tuning). Why compiled: in CPython the reference's
+function calls cost far more than its arithmetic; compiled, a flight-tick costs what its
+arithmetic, its nine C-library calls and its 12 normals cost. :mod:`.compiled` drives this
+module (threads, the recorded flight, summaries).
 
 **Exactness.** Each function here is the reference core's function of the same name written
 out again operation by operation, in the same order and association, on float64:

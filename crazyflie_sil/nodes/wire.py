@@ -92,11 +92,6 @@ def stamp_of(data: bytes) -> int:
     return sec * _NS + nsec
 
 
-def split_ns(t_ns: int) -> tuple[int, int]:
-    sec, nsec = divmod(t_ns, _NS)
-    return sec, nsec
-
-
 # -- decoding helpers (offsets are absolute; CDR aligns relative to byte 4) --------------
 def _skip_string(data: bytes, off: int) -> int:
     off = (off + 3) & ~3
