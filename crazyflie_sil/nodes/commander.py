@@ -13,14 +13,12 @@ ends the run (crash, stall, interrupt) it ends the flight with that status. Its 
 import sys
 from typing import Any
 
-from geometry_msgs.msg import PoseStamped
-from nav_msgs.msg import Odometry
-
 from crazyflie_sil.flight.commander import COMPLETE, Commander
 from crazyflie_sil.flight.status import Status, end_of_flight, last_tick, status_of_cause
 from crazyflie_sil.nodes import wire
 from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimNode, main_for
 from crazyflie_sil.nodes.params import declare_common, declare_plan, declare_timing
+from crazyflie_sil.streams import STREAMS
 
 
 class CommanderNode(SimNode):
@@ -37,10 +35,10 @@ class CommanderNode(SimNode):
         self.commander = Commander(self.plan, self.dt)
         self.dt_ns = self.timing.dt_ns
         self.max_tick = last_tick(self.plan.timeout, self.dt)
-        self.pub_status = self.latched_publisher(wire.FLIGHT_STATUS)
-        self.pub_result = self.latched_publisher(wire.FLIGHT_RESULT)
-        self.pub_sp = self.stream_publisher(PoseStamped, wire.CMD_POSITION, 2, self.record)
-        self.stream_subscription(Odometry, wire.ODOM, self._on_odom)
+        self.pub_status = self.publisher_for(STREAMS.flight_status)
+        self.pub_result = self.publisher_for(STREAMS.flight_result)
+        self.pub_sp = self.publisher_for(STREAMS.cmd_position)
+        self.subscription_for(STREAMS.odom, self._on_odom)
         self.subscribe_plant_status()
         self.announce_ready()
         self.odom_topic = self.resolve_topic_name(wire.ODOM)

@@ -28,10 +28,6 @@ import sys
 import time
 from typing import Any
 
-from geometry_msgs.msg import PoseStamped
-from nav_msgs.msg import Odometry
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from crazyflie_sil.flight.status import (
@@ -48,6 +44,7 @@ from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimClock, SimNode, m
 from crazyflie_sil.nodes.params import declare, declare_common, declare_plan, declare_vehicle
 from crazyflie_sil.sensing.estimator import truth_fields
 from crazyflie_sil.sim.timing import timing
+from crazyflie_sil.streams import STREAMS
 
 WAITING, RUNNING, ENDED, REFUSED = "waiting", "running", "ended", "refused"
 EXIT_REFUSED = 3
@@ -85,18 +82,15 @@ class PlantNode(SimNode):
         self.dt = vehicle.dt
         self.dt_ns = self.timing.dt_ns
         self.max_ticks = last_tick(self.plan.timeout, vehicle.dt)
-        r = self.record
-        self.pub_clock = self.stream_publisher(Clock, wire.CLOCK, 0, r)
-        self.pub_odom = self.stream_publisher(Odometry, wire.GT_ODOM, 1, r)
-        self.pub_rotors = self.stream_publisher(JointState, wire.GT_ROTORS, 0, r)
-        self.pub_status = self.latched_publisher(wire.PLANT_STATUS)
-        self.stream_subscription(JointState, wire.MOTORS, self._on_motors)
+        self.pub_clock = self.publisher_for(STREAMS.clock)
+        self.pub_odom = self.publisher_for(STREAMS.ground_truth_odom)
+        self.pub_rotors = self.publisher_for(STREAMS.ground_truth_rotors)
+        self.pub_status = self.publisher_for(STREAMS.plant_status)
+        self.subscription_for(STREAMS.motors, self._on_motors)
         # The commander's status first, then its setpoints: the plant needs the status
         # of tick K before it would step past it (module docstring).
-        self.create_subscription(String, wire.FLIGHT_STATUS, self._on_flight_status,
-                                 wire.LATCHED_QOS)
-        self.stream_subscription(PoseStamped, wire.CMD_POSITION, self._on_cmd_position,
-                                 1 if self.with_commander else 0)
+        self.subscription_for(STREAMS.flight_status, self._on_flight_status, raw=False)
+        self.subscription_for(STREAMS.cmd_position, self._on_cmd_position)
         self.expected_roles = {"sensors", "controller"} | (
             {"commander"} if self.with_commander else set()) | (
             {"recorder"} if self.record else set())

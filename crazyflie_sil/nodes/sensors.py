@@ -9,9 +9,6 @@ would shift every later sample — and answers with ``odom`` and ``imu`` of the 
 import sys
 from typing import Any
 
-from nav_msgs.msg import Odometry
-from sensor_msgs.msg import Imu
-
 from crazyflie_sil.nodes import wire
 from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimNode, main_for
 from crazyflie_sil.nodes.params import (
@@ -22,6 +19,7 @@ from crazyflie_sil.nodes.params import (
     declare_timing,
 )
 from crazyflie_sil.sensing.estimator import Sensors
+from crazyflie_sil.streams import STREAMS
 
 
 class SensorsNode(SimNode):
@@ -39,11 +37,9 @@ class SensorsNode(SimNode):
         gravity = declare(self, "vehicle.gravity", 9.81, "gravity, m/s^2", lo=0.0, hi=100.0)
         self.sensors = Sensors(noise, seed, dt, gravity)
         self.dt_ns = self.timing.dt_ns
-        r = self.record
-        self.pub_odom = self.stream_publisher(Odometry, wire.ODOM,
-                                              2 if self.with_commander else 1, r)
-        self.pub_imu = self.stream_publisher(Imu, wire.IMU, 0, r)
-        self.stream_subscription(Odometry, wire.GT_ODOM, self._on_odom)
+        self.pub_odom = self.publisher_for(STREAMS.odom)
+        self.pub_imu = self.publisher_for(STREAMS.imu)
+        self.subscription_for(STREAMS.ground_truth_odom, self._on_odom)
         self.subscribe_plant_status()
         self.announce_ready()
         self.gt_topic = self.resolve_topic_name(wire.GT_ODOM)
