@@ -58,7 +58,8 @@ def rotate(q: Quat, v: Vec3) -> Vec3:
 
 
 def rotate_inverse(q: Quat, v: Vec3) -> Vec3:
-    """Rotate world-frame vector ``v`` into the body frame (inverse of :func:`rotate`)."""
+    """Rotate world-frame vector ``v`` into the body frame (inverse of :func:`rotate`):
+    :func:`rotate` with the conjugate quaternion."""
     w, x, y, z = q
     return rotate((w, -x, -y, -z), v)
 

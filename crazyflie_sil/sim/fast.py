@@ -165,6 +165,7 @@ def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None,
     k = 0
     measure, control, integrate = sensors.measure, onboard.step, plant.step  # hot loop
     is_position_tick = tm.is_position_tick
+    timeout_s = plan.timeout
     try:
         while True:
             pos, quat, omega = plant.position, plant.quaternion, plant.omega
@@ -190,14 +191,14 @@ def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None,
                          rate_setpoint=fc.rate_setpoint, thrust=fc.thrust)
                 if status_changed:
                     log.status(k, commander.status_text(k * dt))
-            end = end_of_flight(k, max_tick, commander.status == COMPLETE, "", plan.timeout)
+            end = end_of_flight(k, max_tick, commander.status == COMPLETE, "", timeout_s)
             if end is not None:
                 commander.end(k, end.status)
                 reason = end.reason
                 break
             integrate(pwm)
             crashed = plant.crashed
-            end = end_of_flight(k, max_tick, False, crashed, plan.timeout) if crashed else None
+            end = end_of_flight(k, max_tick, False, crashed, timeout_s) if crashed else None
             k += 1
             if end is not None:
                 commander.end(k, end.status)
