@@ -878,11 +878,21 @@ def _step_euler(px: float, py: float, pz: float, vx: float, vy: float, vz: float
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _rk4_slope(w: float, x: float, y: float, z: float, p: float, q: float, r: float,
                f: float, ax_: float, ay_: float, az_: float, jx: float, jy: float,
-               jz: float) -> tuple[float, ...]:
-    """One RK4 stage of ``RigidBody.step_rk4``: the thrust acceleration (gravity apart), the
-    quaternion rate (halved, as there) and Euler's equations, at (q, ω); inlined, so the
-    four stages are the core's operations exactly."""
-    return (f * (x * z + w * y), f * (y * z - w * x), f * (0.5 - x * x - y * y),
+               jz: float, vx: float, vy: float, vz: float, cx: float, cy: float, cz: float,
+               drag: bool) -> tuple[float, ...]:
+    """One RK4 stage of ``RigidBody.step_rk4``: the thrust acceleration (gravity apart) plus,
+    with ``drag``, the rotor drag at the stage's (q, v); the quaternion rate (halved, as
+    there) and Euler's equations, at (q, ω); inlined, so the four stages are the core's
+    operations exactly."""
+    ax = f * (x * z + w * y)
+    ay = f * (y * z - w * x)
+    az = f * (0.5 - x * x - y * y)
+    if drag:
+        dx, dy, dz = _drag_acc(w, x, y, z, vx, vy, vz, cx, cy, cz)
+        ax += dx
+        ay += dy
+        az += dz
+    return (ax, ay, az,
             -x * p - y * q - z * r, w * p + y * r - z * q, w * q + z * p - x * r,
             w * r + x * q - y * p,
             ax_ + jx * q * r, ay_ + jy * r * p, az_ + jz * p * q)
@@ -908,51 +918,20 @@ def _step_rk4(px: float, py: float, pz: float, vx: float, vy: float, vz: float, 
     hh = 0.5 * h
     cc = 0.5 * hh
     a1x, a1y, a1z, kw1, kx1, ky1, kz1, kp1, kq1, kr1 = _rk4_slope(
-        w0, x0, y0, z0, p0, q0, r0, f, ax_, ay_, az_, jx, jy, jz)
-    if drag:
-        dx, dy, dz = _drag_acc(w0, x0, y0, z0, vx, vy, vz, cx, cy, cz)
-        a1x += dx
-        a1y += dy
-        a1z += dz
-    w = w0 + cc * kw1
-    x = x0 + cc * kx1
-    y = y0 + cc * ky1
-    z = z0 + cc * kz1
+        w0, x0, y0, z0, p0, q0, r0, f, ax_, ay_, az_, jx, jy, jz, vx, vy, vz,
+        cx, cy, cz, drag)
     a2x, a2y, a2z, kw2, kx2, ky2, kz2, kp2, kq2, kr2 = _rk4_slope(
-        w, x, y, z, p0 + hh * kp1, q0 + hh * kq1, r0 + hh * kr1, f, ax_, ay_, az_,
-        jx, jy, jz)
-    if drag:
-        dx, dy, dz = _drag_acc(w, x, y, z, vx + hh * a1x, vy + hh * a1y,
-                               vz + hh * (a1z - g), cx, cy, cz)
-        a2x += dx
-        a2y += dy
-        a2z += dz
-    w = w0 + cc * kw2
-    x = x0 + cc * kx2
-    y = y0 + cc * ky2
-    z = z0 + cc * kz2
+        w0 + cc * kw1, x0 + cc * kx1, y0 + cc * ky1, z0 + cc * kz1,
+        p0 + hh * kp1, q0 + hh * kq1, r0 + hh * kr1, f, ax_, ay_, az_, jx, jy, jz,
+        vx + hh * a1x, vy + hh * a1y, vz + hh * (a1z - g), cx, cy, cz, drag)
     a3x, a3y, a3z, kw3, kx3, ky3, kz3, kp3, kq3, kr3 = _rk4_slope(
-        w, x, y, z, p0 + hh * kp2, q0 + hh * kq2, r0 + hh * kr2, f, ax_, ay_, az_,
-        jx, jy, jz)
-    if drag:
-        dx, dy, dz = _drag_acc(w, x, y, z, vx + hh * a2x, vy + hh * a2y,
-                               vz + hh * (a2z - g), cx, cy, cz)
-        a3x += dx
-        a3y += dy
-        a3z += dz
-    w = w0 + hh * kw3
-    x = x0 + hh * kx3
-    y = y0 + hh * ky3
-    z = z0 + hh * kz3
+        w0 + cc * kw2, x0 + cc * kx2, y0 + cc * ky2, z0 + cc * kz2,
+        p0 + hh * kp2, q0 + hh * kq2, r0 + hh * kr2, f, ax_, ay_, az_, jx, jy, jz,
+        vx + hh * a2x, vy + hh * a2y, vz + hh * (a2z - g), cx, cy, cz, drag)
     a4x, a4y, a4z, kw4, kx4, ky4, kz4, kp4, kq4, kr4 = _rk4_slope(
-        w, x, y, z, p0 + h * kp3, q0 + h * kq3, r0 + h * kr3, f, ax_, ay_, az_,
-        jx, jy, jz)
-    if drag:
-        dx, dy, dz = _drag_acc(w, x, y, z, vx + h * a3x, vy + h * a3y,
-                               vz + h * (a3z - g), cx, cy, cz)
-        a4x += dx
-        a4y += dy
-        a4z += dz
+        w0 + hh * kw3, x0 + hh * kx3, y0 + hh * ky3, z0 + hh * kz3,
+        p0 + h * kp3, q0 + h * kq3, r0 + h * kr3, f, ax_, ay_, az_, jx, jy, jz,
+        vx + h * a3x, vy + h * a3y, vz + h * (a3z - g), cx, cy, cz, drag)
     h6 = h / 6.0
     hh6 = h * h6
     npx = px + (h * vx + hh6 * (a1x + a2x + a3x))
