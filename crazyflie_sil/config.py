@@ -16,6 +16,7 @@ from typing import Any
 
 import yaml
 
+from crazyflie_sil import yamlio
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.paths import config_dir, profile_path
 from crazyflie_sil.sensing.noise import NoiseParams
@@ -59,7 +60,7 @@ class RunConfig:
 def read_params_file(path: Path) -> dict[str, Any]:
     """The ``ros__parameters`` mapping of a ROS 2 params file (wildcard node ``/**``)."""
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yamlio.load(path.read_text())
     except yaml.YAMLError as exc:
         raise ConfigError("profile", f"malformed YAML: {exc}", str(path)) from exc
     try:
@@ -124,7 +125,7 @@ def parse_overrides(items: list[str] | None) -> dict[str, Any]:
             raise ConfigError(item, "an override must look like name=value")
         name, text = item.split("=", 1)
         try:
-            value = yaml.safe_load(text)
+            value = yamlio.load(text)
         except yaml.YAMLError as exc:
             raise ConfigError(name, f"cannot parse value {text!r}") from exc
         out[name.strip()] = value

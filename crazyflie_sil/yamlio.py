@@ -1,13 +1,30 @@
-"""YAML through libyaml when present: PyYAML's pure-Python emitter costs tens of ms per run."""
+"""YAML through libyaml when present: PyYAML's pure-Python emitter costs tens of ms per run.
+
+What users write (profiles, plans, ``--set`` values) is read with :func:`load`, which also
+takes numbers in scientific notation without a dot (``1e6``, ``5e-2``, ``-1e-7``) as floats,
+as YAML 1.2 and every other tool a user knows does; PyYAML's YAML 1.1 resolver would make
+them strings.
+"""
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import yaml
 
 _DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
-_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
+    """The safe loader with YAML 1.2's float syntax added (after 1.1's own resolvers)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
+_LOADER = _Loader
 
 
 def dump(data: Any) -> str:

@@ -15,6 +15,7 @@ from typing import Any
 
 import yaml
 
+from crazyflie_sil import yamlio
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.paths import plan_path
 
@@ -134,7 +135,7 @@ def load_plan(spec: str | Path, bbox_xy: float = 10.0, bbox_z: float = 10.0) -> 
     if not path.is_file():
         raise ConfigError("plan", f"no such plan file: {path} (use A, B or a YAML path)")
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yamlio.load(path.read_text())
     except yaml.YAMLError as exc:
         raise ConfigError("plan", f"malformed YAML: {exc}", str(path)) from exc
     return plan_from_dict(data, str(path), bbox_xy, bbox_z)
