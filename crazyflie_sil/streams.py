@@ -255,12 +255,8 @@ TELEMETRY = _telemetry_dtype()
 """One record per plant tick: ``k`` (the tick), ``position_tick`` (True on the 100 Hz
 position ticks, the only rows the POSITION_TICK streams take: ``setpoint`` and
 ``velocity_setpoint`` hold anything, NaN, on the other rows), then every field of every
-per-tick stream, in table order: ground truth ``position``, ``quaternion`` (w, x, y, z),
-``linear`` (body twist), ``omega``; ``rotor_speed`` (4), ``rotor_thrust`` (4); the estimate
-``est_position``, ``est_orientation``, ``est_linear``, ``est_angular``; ``velocity_world``
-(what the sensors recovered, for the IMU); ``setpoint`` (x, y, z, yaw_deg);
-``velocity_setpoint``; ``pwm`` (4); ``attitude_setpoint`` and ``rate_setpoint`` (firmware
-deg, legacy pitch); ``thrust`` (control.thrust). float64 throughout; aligned (C struct
+per-tick stream, in table order, in the units the producer computes them (firmware degrees
+and legacy pitch for the controller's setpoints). float64 throughout; aligned (C struct
 layout) so a compiled kernel can fill it field by field."""
 
 

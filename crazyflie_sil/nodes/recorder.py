@@ -222,7 +222,8 @@ class RecorderNode(SimNode):
         ticks = exp[self.topic_names[wire.GT_ODOM]] - int(end.get("resends", 0))
         for rel in _PER_TICK:
             exp[self.topic_names[rel]] = ticks
-        n_pos = sum(1 for k in range(ticks) if self.timing.is_position_tick(k))
+        first, period = self.timing.first_position_tick, self.timing.position_period
+        n_pos = max(0, (ticks - 1 - first) // period + 1)  # position ticks among 0 … ticks−1
         for rel in _PER_POSITION_TICK:
             exp[self.topic_names[rel]] = n_pos
         return exp
