@@ -3,6 +3,8 @@ recorded outputs (bit for bit) and the real firmware's recorded vectors."""
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import importlib.util
 import math
 import os
@@ -14,8 +16,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from crazyflie_sil.firmware import FirmwareController
+from crazyflie_sil.firmware import FirmwareController, lpf2p, position_controller
 from crazyflie_sil.firmware.lpf2p import Lpf2p
+from crazyflie_sil.firmware.power_distribution import mix_legacy
 
 Vec3 = tuple[float, float, float]
 Setpoint = tuple[float, float, float, float]
@@ -43,7 +46,8 @@ def run(variant: str = "2026.08", position: Vec3 = HOVER, attitude: Vec3 = ZERO,
 REFERENCE = [
     ("hover", HOVER, ZERO, 36000.0, (0, 0, 0), (36000, 36000, 36000, 36000)),
     ("x+0.1", (-0.1, 0.0, 1.0), ZERO, 36000.0, (0, -7540, 0), (32230, 39770, 39770, 32230)),
-    ("z+0.1", (0.0, 0.0, 0.9), ZERO, 41042.575, (0, 0, 0), (41042, 41042, 41042, 41042)),
+    # 41042.6 in firmware.md: float32 1000·vz_pid + 36000 is 41042.578125 (double: 41042.575)
+    ("z+0.1", (0.0, 0.0, 0.9), ZERO, 41042.578125, (0, 0, 0), (41042, 41042, 41042, 41042)),
     ("yaw10", HOVER, (0.0, 0.0, 10.0), 36000.0, (0, 0, 7204), (43204, 28796, 43204, 28796)),
 ]
 
@@ -55,7 +59,7 @@ def test_reference_vectors_2026(name: str, position: Vec3, attitude: Vec3, thrus
                                 motors: tuple[int, int, int, int]) -> None:
     for lpf in (80.0, 0.0):  # gyro 0 → the filter makes no difference here
         fc = run("2026.08", position=position, attitude=attitude, gyro_lpf_hz=lpf)
-        assert fc.thrust == pytest.approx(thrust, abs=1e-6)
+        assert fc.thrust == thrust
         assert round(fc.thrust, 1) == round(thrust, 1)
         assert fc.control == control
         assert fc.motors == motors
@@ -260,8 +264,8 @@ def test_2026_mode_change_reinitialises_even_on_odd_tick() -> None:
         assert integ != 0.0 and fc.thrust != 0.0
         m = fc.motors
         assert fc.step(101, None, HOVER, ZERO, ZERO, ZERO) == m  # odd: thrust still set
-        assert (fc._att.pid_roll_rate.integ == 0.0) is cleared
-        assert (fc._pos.pid_vz.integ == 0.0) is cleared
+        assert bool(fc._att.pid_roll_rate.integ == 0.0) is cleared
+        assert bool(fc._pos.pid_vz.integ == 0.0) is cleared
         assert fc.step(102, None, HOVER, ZERO, ZERO, ZERO) == (0, 0, 0, 0)
 
 
@@ -328,7 +332,9 @@ RECORDED = np.load(RECORDER.OUT)
 
 def _bits(a: np.ndarray) -> np.ndarray:
     """Floats as their bit patterns, so −0.0 ≠ 0.0 and NaN == the same NaN."""
-    return a.view(np.int64) if a.dtype.kind == "f" else a
+    if a.dtype.kind != "f":
+        return a
+    return a.view(np.int64 if a.dtype.itemsize == 8 else np.int32)
 
 
 @pytest.mark.parametrize("scenario", RECORDER.SCENARIOS, ids=[s[0] for s in RECORDER.SCENARIOS])
@@ -352,16 +358,24 @@ def test_outputs_equal_recorded_outputs_bit_for_bit(scenario: tuple[Any, ...]) -
 
 
 VECTORS = Path(os.environ.get("CRAZYFLIE_SIL_VECTORS", "/work/shared/spec/vectors"))
-EXACT_TICKS = {"2021.06": 29536, "2026.08": 29816}
-"""Ticks (of 30 000) whose four PWMs equal the real firmware's: the rest differ by one or two
-counts where a float32 intermediate rounds across an integer (we compute in float64)."""
+needs_vectors = pytest.mark.skipif(not (VECTORS / "replay.py").is_file(),
+                                   reason="firmware vectors absent")
 
 
-@pytest.mark.skipif(not (VECTORS / "replay.py").is_file(), reason="firmware vectors absent")
+def _vector_controller(variant: str, pos_gains: Any) -> FirmwareController:
+    """A fresh controller with an episode's posCtlPid gains (the float32 values in effect),
+    the gyro straight into controllerPid as the harness fed it (no driver filter)."""
+    params = {f"posCtlPid.{ax}{name}": float(pos_gains[i][k])
+              for i, ax in enumerate("xyz") for k, name in enumerate(("Kp", "Ki", "Kd"))}
+    return FirmwareController(variant, params, gyro_lpf_hz=0.0)
+
+
+@needs_vectors
 @pytest.mark.parametrize("variant", ["2021.06", "2026.08"])
-def test_real_firmware_vectors(variant: str) -> None:
-    """The vectors recorded from the compiled firmware (spec/vectors/README.md), fed as the
-    harness did: gains per episode, the gyro straight into controllerPid (no driver filter)."""
+def test_real_firmware_vectors_every_pwm_equal(variant: str) -> None:
+    """The vectors recorded from the compiled firmware (spec/vectors/README.md) through the
+    harness, a fresh controller per episode: with float32 sin/cos/tan as rounded doubles
+    (``libm='f64round'``) every PWM of every tick equals the firmware's."""
     sys.path.insert(0, str(VECTORS))
     try:
         import replay  # type: ignore[import-not-found]
@@ -369,16 +383,73 @@ def test_real_firmware_vectors(variant: str) -> None:
         sys.path.remove(str(VECTORS))
 
     def factory(gains: dict[str, Any]) -> Any:
-        params = {f"posCtlPid.{ax}{name}": gains["pos"][ax][key]
-                  for ax in ("x", "y", "z") for key, name in (("kp", "Kp"), ("ki", "Ki"),
-                                                              ("kd", "Kd"))}
-        fc = FirmwareController(gains["variant"], params, gyro_lpf_hz=0.0)
+        pos = [[gains["pos"][ax][k] for k in ("kp", "ki", "kd")] for ax in "xyz"]
+        fc = _vector_controller(gains["variant"], pos)
         return lambda _g, tick, sp, pos, vel, att, gyro: fc.step(tick, sp, pos, vel, att, gyro)
 
-    res = replay.compare(None, str(VECTORS / f"public_{variant}.npz"), factory=factory)
+    res = replay.compare(None, str(VECTORS / f"public_{variant}.npz"), factory=factory,
+                         libm="f64round")
     assert res.details["n_ticks"] == 30000
-    assert round(res.frac_equal * 30000) == EXACT_TICKS[variant]
-    assert res.max_abs_diff <= 2.0
+    assert res.first_mismatch is None
+    assert res.frac_equal == 1.0
+    assert res.max_abs_diff == 0.0
+
+
+def _glibc_float_functions() -> dict[str, Any]:
+    """glibc's own ``sinf``/``cosf``/``tanf`` (ctypes), as the oracle that recorded the
+    vectors called them."""
+    libm = ctypes.CDLL(ctypes.util.find_library("m"))
+    out = {}
+    for name in ("sinf", "cosf", "tanf"):
+        fn = getattr(libm, name)
+        fn.restype = ctypes.c_float
+        fn.argtypes = [ctypes.c_float]
+        out[name] = lambda x, fn=fn: np.float32(fn(float(x)))
+    return out
+
+
+@needs_vectors
+@pytest.mark.parametrize("variant", ["2021.06", "2026.08"])
+def test_real_firmware_vectors_internals_equal(variant: str,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    """The firmware's internal values after every tick equal the recorded ones, bit for bit:
+    control (thrust and the int16 roll/pitch/yaw), attitudeDesired, rateDesired,
+    actuatorThrust, the velocity PIDs' desired values and (2026.08) the uncapped motors,
+    and the PWMs of the default ``libm='glibc'`` reference. The oracle recorded them with
+    glibc's float32 ``sinf``/``cosf``/``tanf``, so the emulation calls those here instead
+    of its rounded doubles (the vectors' README, "libm")."""
+    glibc = _glibc_float_functions()
+    for module in (position_controller, lpf2p):
+        for name, fn in glibc.items():
+            if hasattr(module, name):
+                monkeypatch.setattr(module, name, fn)
+    with np.load(VECTORS / f"public_{variant}.npz", allow_pickle=False) as z:
+        data = {k: z[k] for k in z.files}
+    assert str(data["variant"]) == variant
+    keys = ("setpoint", "position", "velocity", "attitude", "gyro")
+    names = ("pwm", "control", "attitude_desired", "rate_desired", "actuator_thrust",
+             "velocity_setpoint") + (("motor_uncapped",) if variant == "2026.08" else ())
+    n_ep, n_t = data["pwm"].shape[:2]
+    for e in range(n_ep):
+        fc = _vector_controller(variant, data["pos_gains"][e])
+        inputs = [data[k][e].astype(np.float64).tolist() for k in keys]
+        got = {name: np.empty(data[name][e].shape, data[name].dtype) for name in names}
+        for i, tick in enumerate(data["tick"].tolist()):
+            sp, pos, vel, att, gyro = (v[i] for v in inputs)
+            got["pwm"][i] = fc.step(tick, tuple(sp), tuple(pos), tuple(vel), tuple(att),
+                                    tuple(gyro))
+            got["control"][i] = (fc.thrust, *fc.control)
+            got["attitude_desired"][i] = fc.attitude_setpoint
+            got["rate_desired"][i] = fc.rate_setpoint
+            got["actuator_thrust"][i] = fc.thrust
+            got["velocity_setpoint"][i] = fc.velocity_desired
+            if "motor_uncapped" in got:
+                got["motor_uncapped"][i] = mix_legacy(fc.thrust, *fc.control)
+        for name in names:
+            want = data[name][e]
+            bad = np.flatnonzero((_bits(got[name]) != _bits(want)).any(axis=-1))
+            assert bad.size == 0, (f"episode {e} {name}: first differs at tick {bad[0] + 1}: "
+                                   f"{got[name][bad[0]]} != {want[bad[0]]}")
 
 
 def test_motors_are_uint16_ints_under_saturation() -> None:
@@ -392,7 +463,7 @@ def test_motors_are_uint16_ints_under_saturation() -> None:
 def test_velocity_setpoint_reported_in_world_frame_2026() -> None:
     for variant in ("2021.06", "2026.08"):
         fc = run(variant, position=(-0.1, 0.05, 1.0), attitude=(0.0, 0.0, 90.0))
-        assert fc.velocity_setpoint == pytest.approx((0.2, -0.1, 0.0), abs=1e-12)
+        assert fc.velocity_setpoint == pytest.approx((0.2, -0.1, 0.0), abs=1e-7)  # float32
 
 
 def test_telemetry_is_read_only() -> None:

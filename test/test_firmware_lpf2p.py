@@ -4,15 +4,16 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from crazyflie_sil.firmware.lpf2p import Lpf2p, lpf2p_coefficients
 
 
 def test_coefficients_at_100_hz_20_hz_to_seven_decimals() -> None:
-    # firmware.md §3 quotes the compiled (float32) values to 7 decimals; a1 is −0.36952738 in
-    # double precision, so "to 7 decimals" is |Δ| < 1e-7 rather than equal rounding.
+    # firmware.md §3 quotes the compiled (float32) values to 7 decimals.
     b0, b1, b2, a1, a2 = lpf2p_coefficients(100.0, 20.0)
+    assert all(type(v) is np.float32 for v in (b0, b1, b2, a1, a2))
     assert abs(b0 - 0.2065721) < 1e-7
     assert abs(b1 - 0.4131442) < 1e-7
     assert abs(b2 - 0.2065721) < 1e-7
@@ -22,6 +23,15 @@ def test_coefficients_at_100_hz_20_hz_to_seven_decimals() -> None:
     f = Lpf2p(100.0, 20.0)
     assert (f.b0, f.b1, f.b2, f.a1, f.a2) == (b0, b1, b2, a1, a2)
     assert f.initialised
+
+
+def test_coefficients_are_the_float32_firmwares_with_rounded_double_tan() -> None:
+    """The vectors' README ("libm") gives the firmware's float32 coefficients at 100/20 Hz
+    with tanf/cosf as rounded doubles; glibc's tanf(float32(π)/5) is one ulp away, which
+    moves each by an ulp or two (0.20657211542129517, 0.41314423084259033, …)."""
+    assert [float(v) for v in lpf2p_coefficients(100.0, 20.0)] == [
+        0.20657208561897278, 0.41314417123794556, 0.20657208561897278, -0.3695273995399475,
+        0.19581569731235504]
 
 
 def _report_step_response(n: int, fs: float, fc: float) -> list[float]:
@@ -46,11 +56,11 @@ def _report_step_response(n: int, fs: float, fc: float) -> list[float]:
 @pytest.mark.parametrize(("fs", "fc"), [(100.0, 20.0), (1000.0, 80.0), (500.0, 15.0)])
 def test_step_response_equals_report_recurrence(fs: float, fc: float) -> None:
     f = Lpf2p(fs, fc)
-    ours = [f.apply(1.0) for _ in range(400)]
+    ours = [float(f.apply(1.0)) for _ in range(400)]
     report = _report_step_response(400, fs, fc)
-    assert ours == pytest.approx(report, abs=1e-12)
+    assert ours == pytest.approx(report, rel=2e-6)  # float32 against double
     assert ours[0] == pytest.approx(f.b0)  # start-up transient: the delay line starts at 0
-    assert ours[-1] == pytest.approx(1.0, abs=1e-6)  # unity DC gain
+    assert ours[-1] == pytest.approx(1.0, abs=2e-6)  # unity DC gain (to float32 rounding)
 
 
 def test_step_response_values_at_100_20() -> None:
@@ -100,9 +110,9 @@ def test_init_clears_delay_line_keeps_coefficients() -> None:
 
 def test_reset_preloads_steady_state() -> None:
     f = Lpf2p(100.0, 20.0)
-    assert f.reset(3.0) == pytest.approx(3.0, abs=1e-12)
+    assert f.reset(3.0) == pytest.approx(3.0, abs=1e-6)
     assert f.d1 == pytest.approx(3.0 / (f.b0 + f.b1 + f.b2))
-    assert [f.apply(3.0) for _ in range(5)] == pytest.approx([3.0] * 5, abs=1e-12)
+    assert [f.apply(3.0) for _ in range(5)] == pytest.approx([3.0] * 5, abs=1e-6)
     f.clear()
     assert f.apply(3.0) == pytest.approx(3.0 * f.b0)
 

@@ -203,9 +203,12 @@ def test_2026_yaw_derivative_wraps_measurement_difference() -> None:
     assert plain.update(0.0, -179.0) == pytest.approx(0.35 * 358.0 / 0.002)
 
 
-def test_nan_passes_output_clamp_like_c_constrain() -> None:
+def test_nan_output_becomes_the_lower_limit_like_c_constrain() -> None:
+    # constrain is fminf(max, fmaxf(min, v)) (num.c): fmaxf(min, NaN) is min
     pid = Pid2026(1.0, 0.0, 0.0, 0.01, output_limit=1.0)
-    assert math.isnan(pid.update(float("nan"), 0.0))
+    assert pid.update(float("nan"), 0.0) == -1.0
+    unlimited = Pid2026(1.0, 0.0, 0.0, 0.01)
+    assert math.isnan(unlimited.update(float("nan"), 0.0))
 
 
 def test_invalid_dt_rejected() -> None:

@@ -47,8 +47,8 @@ def test_yaw_90_world_x_error_maps_to_roll(variant: str) -> None:
     roll, pitch, _ = pc.update((0.1, 0.0, 1.0), ZERO, ABS, False, ZERO[:2] + (1.0,), ZERO,
                                90.0)
     assert roll == pytest.approx(5.002)
-    assert pitch == pytest.approx(0.0, abs=1e-12)
-    assert pc.velocity_setpoint == pytest.approx((0.2, 0.0, 0.0), abs=1e-12)  # world frame
+    assert pitch == pytest.approx(0.0, abs=1e-6)  # cosf(float32(π/2)) = −4.4e-8
+    assert pc.velocity_setpoint == pytest.approx((0.2, 0.0, 0.0), abs=1e-7)  # world frame
 
 
 def test_variants_identical_for_pure_p_at_constant_yaw() -> None:
@@ -58,7 +58,8 @@ def test_variants_identical_for_pure_p_at_constant_yaw() -> None:
     for k in range(20):
         args = ((0.4, -0.3, 1.2), ZERO, ABS, False, (0.01 * k, -0.02 * k, 1.0),
                 (0.05, -0.02, 0.01 * k), 33.0)
-        assert old.update(*args) == pytest.approx(new.update(*args), abs=1e-9)
+        # equal up to float32 rounding (the two round their rotations differently)
+        assert old.update(*args) == pytest.approx(new.update(*args), abs=1e-5)
 
 
 def test_variants_differ_with_integral_when_yaw_changes() -> None:

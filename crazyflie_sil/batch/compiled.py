@@ -78,7 +78,6 @@ NOISE_SOURCES = ("kernel", "numpy")
 _STATUS = {s.code: s.value for s in FLIGHT_ENDS}  # the kernel's end codes → status text
 _NO_T = np.zeros((0, K.N_TEL))  # no telemetry
 _DEG = 180.0 / math.pi       # sim/onboard.py writes it so
-_DEG2RAD = math.pi / 180.0   # firmware/position_controller.py writes it so
 
 
 _missing = {name for name, _ in telemetry_fields()} ^ set(K.TELEMETRY_COLUMNS)
@@ -193,11 +192,11 @@ class CompiledEngine:
         f0 = self.full[0] if self.full else flight_params(self.cfg, self.plan, {})
         pos = make_position_controller(self.cfg.firmware_variant, f0)
         att = AttitudeController(self.cfg.firmware_variant, f0)
-        d = pos.pid_x.d_filter
-        self.pf: tuple[float, ...] = (d.b0, d.b1, d.b2, d.a1, d.a2)
-        self.pos_dt = pos.pid_x.dt
-        self.att_dt = att.pid_roll.dt
-        self.thrust_scale = pos.thrust_scale
+        d = pos.pid_x.d_filter  # float32 values, handed to the kernel as Python floats
+        self.pf: tuple[float, ...] = tuple(float(v) for v in (d.b0, d.b1, d.b2, d.a1, d.a2))
+        self.pos_dt = float(pos.pid_x.dt)
+        self.att_dt = float(att.pid_roll.dt)
+        self.thrust_scale = float(pos.thrust_scale)
         self._stage_rows(f0)  # flight 0's checks now, before any flight flies
 
     def _stage_rows(self, f: dict[str, float]) -> tuple[np.ndarray, tuple[float, ...], int]:
@@ -266,7 +265,8 @@ class CompiledEngine:
             gyro_on=hz > 0.0, correlated=gm_a != 0.0,
             inline_noise=self.noise == "kernel", dt=dt, pos_dt=self.pos_dt,
             att_dt=self.att_dt, thrust_scale=self.thrust_scale, pf_b0=b0, pf_b1=b1,
-            pf_b2=b2, pf_a1=a1, pf_a2=a2, gf_b0=gf.b0, gf_b1=gf.b1, gf_a1=gf.a1, gf_a2=gf.a2,
+            pf_b2=b2, pf_a1=a1, pf_a2=a2, gf_b0=float(gf.b0), gf_b1=float(gf.b1),
+            gf_a1=float(gf.a1), gf_a2=float(gf.a2),
             c3=c3, c2=c2, c1=c1, c0=c0, kf=motors.kf, km=motors.km, arm=vp.arm_lever,
             alpha=motors.lag_alpha, max_step=motors.max_rpm_step, inv_m=body.inv_mass,
             inv_ixx=inv_ixx, inv_iyy=inv_iyy, inv_izz=inv_izz, jx=jx, jy=jy, jz=jz,
@@ -274,7 +274,7 @@ class CompiledEngine:
             mg=plant.weight, bb_xy=vp.bbox_xy, bb_z=vp.bbox_z,
             gm_a=gm_a, tol2=plan.tolerance * plan.tolerance, yaw_sp=plan.yaw_deg,
             max_tick=last_tick(plan.timeout, dt), k_first=timing(dt).first_position_tick,
-            deg=_DEG, deg2rad=_DEG2RAD, fw_n=timing(dt).firmware_per_plant,
+            deg=_DEG, fw_n=timing(dt).firmware_per_plant,
             rpm_to_rad=RPM_TO_RAD_S, two=2.0)
 
     # ------------------------------------------------------------------ flying

@@ -163,11 +163,20 @@ TELEMETRY_COLUMNS = {
 }
 
 _INT16_MAX = 32767
-_INT16_MAX_F = 32767.0
 _UINT16_MAX = 65535
 _INT32_MAX = 2147483647
 _INT32_MIN = -2147483648
-_THRUST_FAST = 1.0e9
+# float32 constants (the firmware's ``180.0f`` …): a float64 literal would make the
+# expression it meets float64
+_f32 = np.float32
+_F0 = _f32(0.0)
+_F180 = _f32(180.0)
+_F360 = _f32(360.0)
+_PI_F = _f32(math.pi)                # (float)M_PI
+_F_INT16_MAX = _f32(32767.0)
+_F_UINT16_MAX = _f32(65535.0)
+_F_INT32_MAX = _f32(2147483648.0)   # float32(INT32_MAX) rounds up to 2³¹
+_F_INT32_MIN = _f32(-2147483648.0)
 
 
 class Constants(NamedTuple):
@@ -222,7 +231,6 @@ class Constants(NamedTuple):
     max_tick: int
     k_first: int
     deg: float           # 180/π (sim/onboard.py)
-    deg2rad: float       # π/180 (firmware/position_controller.py)
     rpm_to_rad: float    # MotorModel's RPM → rad/s (telemetry)
     two: float           # 2.0 at run time: ``math.pow(r, two)`` is the C library's pow, as
     #                      ``MotorModel.thrust``'s ``r ** 2`` (a literal 2.0 LLVM makes r·r)
@@ -447,6 +455,20 @@ def _end_lane(B: np.ndarray, BI: np.ndarray, ln: int, S: np.ndarray, IS: np.ndar
 
 
 # ---------------------------------------------------------------- firmware stages (lanes)
+# The firmware's arithmetic is float32 (firmware/cfloat.py): its fields in B are float32
+# values held in float64 (exact), loaded with ``_f32`` (exact too, or the rounding of an
+# input as the firmware's structs round it), computed on in float32 — every constant a
+# float32 one — and stored back.
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _constrain(v: np.float32, lo: np.float32, hi: np.float32) -> np.float32:
+    """``cfloat.constrain``: ``fminf(hi, fmaxf(lo, v))``; NaN gives ``lo``."""
+    if not v >= lo:
+        return lo
+    if v > hi:
+        return hi
+    return v
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _lanes_pid_pos(B: np.ndarray, nv: int, pid: int, des_f: int, meas_f: int, out_f: int, new: bool,
                    c: Constants) -> None:
@@ -454,54 +476,49 @@ def _lanes_pid_pos(B: np.ndarray, nv: int, pid: int, des_f: int, meas_f: int, ou
     every lane: ``B[out_f] = pid(B[des_f], B[meas_f])``."""
     b = (PIDS + pid * PID_SLOTS) * LN
     g = (_G0 + pid * N_FIELDS) * LN
-    dt = c.pos_dt
-    a1 = c.pf_a1
-    a2 = c.pf_a2
-    b0 = c.pf_b0
-    b1 = c.pf_b1
-    b2 = c.pf_b2
+    dt = _f32(c.pos_dt)
+    a1 = _f32(c.pf_a1)
+    a2 = _f32(c.pf_a2)
+    b0 = _f32(c.pf_b0)
+    b1 = _f32(c.pf_b1)
+    b2 = _f32(c.pf_b2)
     for ln in range(nv):
-        prev = B[b + PREV * LN + ln]
-        integ = B[b + INTEG * LN + ln]
-        d1 = B[b + D1 * LN + ln]
-        d2 = B[b + D2 * LN + ln]
-        kp = B[g + KP * LN + ln]
-        ki = B[g + KI * LN + ln]
-        kd = B[g + KD * LN + ln]
-        kff = B[g + KFF * LN + ln]
-        ilim = B[g + ILIM * LN + ln]
-        olim = B[g + OLIM * LN + ln]
-        des = B[des_f * LN + ln]
-        meas = B[meas_f * LN + ln]
+        prev = _f32(B[b + PREV * LN + ln])
+        integ = _f32(B[b + INTEG * LN + ln])
+        d1 = _f32(B[b + D1 * LN + ln])
+        d2 = _f32(B[b + D2 * LN + ln])
+        kp = _f32(B[g + KP * LN + ln])
+        ki = _f32(B[g + KI * LN + ln])
+        kd = _f32(B[g + KD * LN + ln])
+        kff = _f32(B[g + KFF * LN + ln])
+        ilim = _f32(B[g + ILIM * LN + ln])
+        olim = _f32(B[g + OLIM * LN + ln])
+        des = _f32(B[des_f * LN + ln])
+        meas = _f32(B[meas_f * LN + ln])
         error = des - meas
+        output = _F0 + kp * error
         if new:
-            deriv = (prev - meas) / dt
+            deriv = -(meas - prev) / dt
             prev = meas
         else:
             deriv = (error - prev) / dt
             prev = error
         # Lpf2p.apply
-        sf = deriv - a1 * d1 - a2 * d2
-        if sf - sf != 0.0:
+        sf = deriv - d1 * a1 - d2 * a2
+        if sf - sf != _F0:
             sf = deriv
-        deriv = b0 * sf + b1 * d1 + b2 * d2
+        deriv = sf * b0 + d1 * b1 + d2 * b2
         if deriv != deriv:
-            deriv = 0.0
+            deriv = _F0
+        output = output + kd * deriv
         integ = integ + error * dt
-        if ilim != 0.0:
-            if integ < -ilim:
-                integ = -ilim
-            elif integ > ilim:
-                integ = ilim
+        if ilim != _F0:
+            integ = _constrain(integ, -ilim, ilim)
+        output = output + ki * integ
         if new:
-            output = kp * error + ki * integ + kd * deriv + kff * des
-        else:
-            output = kp * error + ki * integ + kd * deriv
-        if olim != 0.0:
-            if output < -olim:
-                output = -olim
-            elif output > olim:
-                output = olim
+            output = output + kff * des
+        if olim != _F0:
+            output = _constrain(output, -olim, olim)
         B[b + PREV * LN + ln] = prev
         B[b + INTEG * LN + ln] = integ
         B[b + D1 * LN + ln] = sf
@@ -511,50 +528,50 @@ def _lanes_pid_pos(B: np.ndarray, nv: int, pid: int, des_f: int, meas_f: int, ou
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _lanes_pid_att(B: np.ndarray, nv: int, pid: int, sp_f: int, meas_f: int, out_f: int, new: bool,
-                   yaw: bool, dt: float) -> None:
-    """One attitude or rate PID as ``FirmwareController.step`` inlines it (no filter, no
-    output limit; ``yaw``: the error, and on 2026.08 the derivative's difference, wrapped
-    once into ±180), for every lane: ``B[out_f] = pid(B[sp_f], B[meas_f])``."""
+                   yaw: bool, dt64: float) -> None:
+    """``Pid2021.update`` / ``Pid2026.update`` of one attitude or rate PID (no filter, no
+    output limit, an integration limit; ``yaw``: the error, and on 2026.08 the derivative's
+    difference, wrapped once into ±180), for every lane: ``B[out_f] = pid(B[sp_f],
+    B[meas_f])``."""
     b = (PIDS + pid * PID_SLOTS) * LN
     g = (_G0 + pid * N_FIELDS) * LN
+    dt = _f32(dt64)
     for ln in range(nv):
-        prev = B[b + PREV * LN + ln]
-        integ = B[b + INTEG * LN + ln]
-        kp = B[g + KP * LN + ln]
-        ki = B[g + KI * LN + ln]
-        kd = B[g + KD * LN + ln]
-        kff = B[g + KFF * LN + ln]
-        lim = B[g + ILIM * LN + ln]
-        sp = B[sp_f * LN + ln]
-        meas = B[meas_f * LN + ln]
+        prev = _f32(B[b + PREV * LN + ln])
+        integ = _f32(B[b + INTEG * LN + ln])
+        kp = _f32(B[g + KP * LN + ln])
+        ki = _f32(B[g + KI * LN + ln])
+        kd = _f32(B[g + KD * LN + ln])
+        kff = _f32(B[g + KFF * LN + ln])
+        lim = _f32(B[g + ILIM * LN + ln])
+        sp = _f32(B[sp_f * LN + ln])
+        meas = _f32(B[meas_f * LN + ln])
         e = sp - meas
         if yaw:
-            if e > 180.0:
-                e -= 360.0
-            elif e < -180.0:
-                e += 360.0
+            if e > _F180:
+                e = e - _F360
+            elif e < -_F180:
+                e = e + _F360
+        out = _F0 + kp * e
         if new:
-            delta = prev - meas
+            delta = -(meas - prev)
             if yaw:
-                if delta > 180.0:
-                    delta -= 360.0
-                elif delta < -180.0:
-                    delta += 360.0
+                if delta > _F180:
+                    delta = delta - _F360
+                elif delta < -_F180:
+                    delta = delta + _F360
             deriv = delta / dt
             prev = meas
         else:
             deriv = (e - prev) / dt
             prev = e
         if deriv != deriv:
-            deriv = 0.0
-        i = integ + e * dt
-        if i > lim:
-            i = lim
-        elif i < -lim:
-            i = -lim
-        out = kp * e + ki * i + kd * deriv
+            deriv = _F0
+        out = out + kd * deriv
+        i = _constrain(integ + e * dt, -lim, lim)
+        out = out + ki * i
         if new:
-            out += kff * sp
+            out = out + kff * sp
         B[b + PREV * LN + ln] = prev
         B[b + INTEG * LN + ln] = i
         B[out_f * LN + ln] = out
@@ -563,30 +580,31 @@ def _lanes_pid_att(B: np.ndarray, nv: int, pid: int, sp_f: int, meas_f: int, out
 @njit(cache=True, nogil=True, error_model="numpy")
 def _lanes_gyro_lpf(B: np.ndarray, nv: int, i1: int, raw_f: int, out_f: int, c: Constants
                     ) -> None:
-    """One gyro axis through the driver's low-pass (``Lpf2p.apply`` with b2 = b0), one
-    firmware tick, for every lane: ``B[out_f] = lpf(B[raw_f])``."""
-    a1 = c.gf_a1
-    a2 = c.gf_a2
-    b0 = c.gf_b0
-    b1 = c.gf_b1
+    """One gyro axis into ``sensorData.gyro`` (float32) and through the driver's low-pass
+    (``Lpf2p.apply`` with b2 = b0), one firmware tick, for every lane: ``B[out_f] =
+    lpf(B[raw_f])``."""
+    a1 = _f32(c.gf_a1)
+    a2 = _f32(c.gf_a2)
+    b0 = _f32(c.gf_b0)
+    b1 = _f32(c.gf_b1)
     for ln in range(nv):
-        g = B[raw_f * LN + ln]
-        d1 = B[i1 * LN + ln]
-        d2 = B[(i1 + 1) * LN + ln]
-        sf = g - a1 * d1 - a2 * d2
-        if sf - sf != 0.0:  # not finite → the input sample
+        g = _f32(B[raw_f * LN + ln])
+        d1 = _f32(B[i1 * LN + ln])
+        d2 = _f32(B[(i1 + 1) * LN + ln])
+        sf = g - d1 * a1 - d2 * a2
+        if sf - sf != _F0:  # not finite → the input sample
             sf = g
         B[(i1 + 1) * LN + ln] = d1
         B[i1 * LN + ln] = sf
-        B[out_f * LN + ln] = b0 * sf + b1 * d1 + b0 * d2
+        B[out_f * LN + ln] = sf * b0 + d1 * b1 + d2 * b0
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _saturate_int16(v: float) -> int:
+def _saturate_int16(v: np.float32) -> int:
     """``saturate_int16``: clamp to ±32767, truncate toward 0, NaN → 0."""
-    if v > _INT16_MAX_F:
+    if v > _F_INT16_MAX:
         return _INT16_MAX
-    if v < -_INT16_MAX_F:
+    if v < -_F_INT16_MAX:
         return -_INT16_MAX
     if v == v:
         return int(v)
@@ -594,30 +612,33 @@ def _saturate_int16(v: float) -> int:
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _reset_all(B: np.ndarray, ln: int, new: bool, x: float, y: float, z: float, roll: float,
-               pitch: float, yaw: float) -> None:
+def _reset_all(B: np.ndarray, ln: int, new: bool, x: np.float32, y: np.float32,
+               z: np.float32, roll: np.float32, pitch: np.float32, yaw: np.float32) -> None:
     """``attitudeControllerResetAllPID`` + ``positionControllerResetAllPID``: integrals to
     0; previous error to 0 (``Pid2021.reset``) or previous measurement to the current value
     (``Pid2026.reset(actual)``: attitude and position, rates and velocities to 0)."""
     for pid in range(12):
         B[(PIDS + pid * PID_SLOTS + INTEG) * LN + ln] = 0.0
     b = PIDS + PREV
-    B[(b + PID_ROLL * PID_SLOTS) * LN + ln] = roll if new else 0.0
-    B[(b + PID_PITCH * PID_SLOTS) * LN + ln] = pitch if new else 0.0
-    B[(b + PID_YAW * PID_SLOTS) * LN + ln] = yaw if new else 0.0
-    B[(b + PID_X * PID_SLOTS) * LN + ln] = x if new else 0.0
-    B[(b + PID_Y * PID_SLOTS) * LN + ln] = y if new else 0.0
-    B[(b + PID_Z * PID_SLOTS) * LN + ln] = z if new else 0.0
+    B[(b + PID_ROLL * PID_SLOTS) * LN + ln] = roll if new else _F0
+    B[(b + PID_PITCH * PID_SLOTS) * LN + ln] = pitch if new else _F0
+    B[(b + PID_YAW * PID_SLOTS) * LN + ln] = yaw if new else _F0
+    B[(b + PID_X * PID_SLOTS) * LN + ln] = x if new else _F0
+    B[(b + PID_Y * PID_SLOTS) * LN + ln] = y if new else _F0
+    B[(b + PID_Z * PID_SLOTS) * LN + ln] = z if new else _F0
     for pid in (PID_RR, PID_PR, PID_YR, PID_VX, PID_VY, PID_VZ):
         B[(b + pid * PID_SLOTS) * LN + ln] = 0.0
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _reinitialize(B: np.ndarray, ln: int, x: float, y: float, z: float, roll: float,
-                  pitch: float, yaw: float) -> None:
-    """2026.08 ``controllerPidReinitialize``: all PIDs reset, D filters zeroed, roll/pitch
-    setpoint = current roll/pitch."""
-    _reset_all(B, ln, True, x, y, z, roll, pitch, yaw)
+def _reinitialize(B: np.ndarray, ln: int) -> None:
+    """2026.08 ``controllerPidReinitialize`` with lane ``ln``'s estimate (as the float32
+    ``state_t``): all PIDs reset, D filters zeroed, roll/pitch setpoint = current
+    roll/pitch."""
+    roll = _f32(B[_ATT_R * LN + ln])
+    pitch = _f32(B[_ATT_P * LN + ln])
+    _reset_all(B, ln, True, _f32(B[_EPX * LN + ln]), _f32(B[_EPY * LN + ln]),
+               _f32(B[_EPZ * LN + ln]), roll, pitch, _f32(B[_ATT_Y * LN + ln]))
     for pid in range(6):
         B[(PIDS + pid * PID_SLOTS + D1) * LN + ln] = 0.0
         B[(PIDS + pid * PID_SLOTS + D2) * LN + ln] = 0.0
@@ -629,19 +650,16 @@ def _reinitialize(B: np.ndarray, ln: int, x: float, y: float, z: float, roll: fl
 def _thrust_zero(B: np.ndarray, BI: np.ndarray, ln: int, new: bool) -> None:
     """``FirmwareController._thrust_zero`` with lane ``ln``'s estimate: controls 0, all
     PIDs reset, yaw setpoint = yaw (and on 2026.08 ``controllerPidReinitialize``)."""
-    x = B[_EPX * LN + ln]
-    y = B[_EPY * LN + ln]
-    z = B[_EPZ * LN + ln]
-    roll = B[_ATT_R * LN + ln]
-    pitch = B[_ATT_P * LN + ln]
-    yaw = B[_ATT_Y * LN + ln]
+    yaw = _f32(B[_ATT_Y * LN + ln])
     BI[C_ROLL * LN + ln] = 0
     BI[C_PITCH * LN + ln] = 0
     BI[C_YAW * LN + ln] = 0
-    _reset_all(B, ln, new, x, y, z, roll, pitch, yaw)
+    _reset_all(B, ln, new, _f32(B[_EPX * LN + ln]), _f32(B[_EPY * LN + ln]),
+               _f32(B[_EPZ * LN + ln]), _f32(B[_ATT_R * LN + ln]),
+               _f32(B[_ATT_P * LN + ln]), yaw)
     B[YAW_SP * LN + ln] = yaw
     if new:
-        _reinitialize(B, ln, x, y, z, roll, pitch, yaw)
+        _reinitialize(B, ln)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -663,14 +681,14 @@ def _lanes_position(B: np.ndarray, nv: int, c: Constants) -> None:
     in both variants; only their inputs and the output rotation differ."""
     new = c.new
     for ln in range(nv):
-        cosyaw = B[_COSYAW * LN + ln]
-        sinyaw = B[_SINYAW * LN + ln]
-        sx = B[_SPX * LN + ln]
-        sy = B[_SPY * LN + ln]
-        x = B[_EPX * LN + ln]
-        y = B[_EPY * LN + ln]
-        vx = B[_VELX * LN + ln]
-        vy = B[_VELY * LN + ln]
+        cosyaw = _f32(B[_COSYAW * LN + ln])
+        sinyaw = _f32(B[_SINYAW * LN + ln])
+        sx = _f32(B[_SPX * LN + ln])
+        sy = _f32(B[_SPY * LN + ln])
+        x = _f32(B[_EPX * LN + ln])
+        y = _f32(B[_EPY * LN + ln])
+        vx = _f32(B[_VELX * LN + ln])
+        vy = _f32(B[_VELY * LN + ln])
         if new:  # into the yaw-aligned frame
             des_x = sx * cosyaw + sy * sinyaw
             meas_x = x * cosyaw + y * sinyaw
@@ -697,51 +715,43 @@ def _lanes_position(B: np.ndarray, nv: int, c: Constants) -> None:
     _lanes_pid_pos(B, nv, PID_VX, _VX_SP, _MEAS_VX, _UX, new, c)
     _lanes_pid_pos(B, nv, PID_VY, _VY_SP, _MEAS_VY, _UY, new, c)
     _lanes_pid_pos(B, nv, PID_VZ, _VZ_SP, _VELZ, _UVZ, new, c)
-    scale = c.thrust_scale
+    scale = _f32(c.thrust_scale)
     for ln in range(nv):
-        ux = B[_UX * LN + ln]
-        uy = B[_UY * LN + ln]
-        cosyaw = B[_COSYAW * LN + ln]
-        sinyaw = B[_SINYAW * LN + ln]
-        roll_limit = B[(_L0 + L_ROLL_LIMIT) * LN + ln]
-        pitch_limit = B[(_L0 + L_PITCH_LIMIT) * LN + ln]
+        ux = _f32(B[_UX * LN + ln])
+        uy = _f32(B[_UY * LN + ln])
+        cosyaw = _f32(B[_COSYAW * LN + ln])
+        sinyaw = _f32(B[_SINYAW * LN + ln])
+        roll_limit = _f32(B[(_L0 + L_ROLL_LIMIT) * LN + ln])
+        pitch_limit = _f32(B[(_L0 + L_PITCH_LIMIT) * LN + ln])
         if new:
             pitch = -ux
             roll = -uy
         else:
             pitch = -(ux * cosyaw) - (uy * sinyaw)
             roll = -(uy * cosyaw) + (ux * sinyaw)
-        if roll < -roll_limit:
-            roll = -roll_limit
-        elif roll > roll_limit:
-            roll = roll_limit
-        if pitch < -pitch_limit:
-            pitch = -pitch_limit
-        elif pitch > pitch_limit:
-            pitch = pitch_limit
+        roll = _constrain(roll, -roll_limit, roll_limit)
+        pitch = _constrain(pitch, -pitch_limit, pitch_limit)
         # PositionController._thrust
-        thrust = B[_UVZ * LN + ln] * scale + B[(_L0 + L_THRUST_BASE) * LN + ln]
-        thrust_min = B[(_L0 + L_THRUST_MIN) * LN + ln]
+        thrust = (_f32(B[_UVZ * LN + ln]) * scale
+                  + _f32(B[(_L0 + L_THRUST_BASE) * LN + ln]))
+        thrust_min = _f32(B[(_L0 + L_THRUST_MIN) * LN + ln])
         if thrust < thrust_min:
             thrust = thrust_min
         if new:
-            if thrust < 0.0:
-                thrust = 0.0
-            elif thrust > _UINT16_MAX:
-                thrust = float(_UINT16_MAX)
+            thrust = _constrain(thrust, _F0, _F_UINT16_MAX)
         B[ROLL_SP * LN + ln] = roll
         B[PITCH_SP * LN + ln] = pitch
         B[THRUST * LN + ln] = thrust
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _to_int32(v: float) -> int:
-    """``power_distribution.to_int32``: truncate toward 0, saturate, NaN → 0."""
+def _to_int32(v: np.float32) -> int:
+    """``cfloat.to_int32``: truncate toward 0, saturate, NaN → 0."""
     if v != v:
         return 0
-    if v >= _INT32_MAX:
+    if v >= _F_INT32_MAX:
         return _INT32_MAX
-    if v <= _INT32_MIN:
+    if v <= _F_INT32_MIN:
         return _INT32_MIN
     return int(v)
 
@@ -752,7 +762,9 @@ def _saturate_motors(new: bool, m1: int, m2: int, m3: int, m4: int, idle: int
     """The variant's saturation (``saturate_cap`` / ``saturate_clamp``), then the idle
     thrust floor."""
     if new:  # saturate_cap
-        hi = m1
+        hi = 0
+        if m1 > hi:
+            hi = m1
         if m2 > hi:
             hi = m2
         if m3 > hi:
@@ -782,51 +794,40 @@ def _saturate_motors(new: bool, m1: int, m2: int, m3: int, m4: int, idle: int
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _mix_int(t: int, roll: int, pitch: int, yaw: int) -> tuple[int, int, int, int]:
-    """``mix_legacy`` on integers (thrust in [0, 1e9)): halves truncated toward 0."""
-    r = roll // 2 if roll >= 0 else -(-roll // 2)
-    p = pitch // 2 if pitch >= 0 else -(-pitch // 2)
-    return t - r + p + yaw, t - r - p - yaw, t + r - p + yaw, t + r + p - yaw
+def _half(v: int) -> int:
+    """``(int16_t)(v / 2.0f)``: the exact half of an int16, truncated toward 0."""
+    return v // 2 if v >= 0 else -(-v // 2)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _mix(new: bool, thrust: float, roll: int, pitch: int, yaw: int, idle: int
-         ) -> tuple[int, int, int, int]:
-    """``power_distribution_2021`` / ``_2026``: legacy X mixing + the variant's saturation."""
-    if 0.0 <= thrust < _THRUST_FAST:
-        m1, m2, m3, m4 = _mix_int(int(thrust), roll, pitch, yaw)
-    else:  # mix_legacy's literal float path (NaN, negative or huge thrust)
-        r = int(roll / 2)
-        p = int(pitch / 2)
-        m1 = _to_int32(thrust - r + p + yaw)
-        m2 = _to_int32(thrust - r - p - yaw)
-        m3 = _to_int32(thrust + r - p + yaw)
-        m4 = _to_int32(thrust + r + p - yaw)
-    return _saturate_motors(new, m1, m2, m3, m4, idle)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _mix(thrust: np.float32, roll: int, pitch: int, yaw: int) -> tuple[int, int, int, int]:
+    """``mix_legacy``: the float32 sums, left to right, each converted to int32."""
+    r = _f32(_half(roll))
+    p = _f32(_half(pitch))
+    y = _f32(yaw)
+    return (_to_int32(thrust - r + p + y), _to_int32(thrust - r - p - y),
+            _to_int32(thrust + r - p + y), _to_int32(thrust + r + p - y))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _lanes_rates_and_mix(B: np.ndarray, BI: np.ndarray, nv: int, c: Constants) -> None:
-    """The three attitude and three rate PIDs, ``saturate_int16`` and the mixer's integer
-    path for every lane (lanes with thrust 0 or outside [0, 1e9) are redone in the scalar
-    fix-up of :func:`_fly_lanes`)."""
+    """The three attitude and three rate PIDs, ``saturate_int16`` and the mixer for every
+    lane (lanes with thrust 0 are redone in the scalar fix-up of :func:`_fly_lanes`)."""
     new = c.new
     dt = c.att_dt
     _lanes_pid_att(B, nv, PID_ROLL, ROLL_SP, _ATT_R, _RR, new, False, dt)
     _lanes_pid_att(B, nv, PID_PITCH, PITCH_SP, _ATT_P, _PR, new, False, dt)
     _lanes_pid_att(B, nv, PID_YAW, YAW_SP, _ATT_Y, _YR, new, True, dt)
     for ln in range(nv):
-        B[_NGYY * LN + ln] = -B[_GFY * LN + ln]
+        B[_NGYY * LN + ln] = -_f32(B[_GFY * LN + ln])
     _lanes_pid_att(B, nv, PID_RR, _RR, _GFX, _RRO, new, False, dt)
     _lanes_pid_att(B, nv, PID_PR, _PR, _NGYY, _PRO, new, False, dt)
     _lanes_pid_att(B, nv, PID_YR, _YR, _GFZ, _YRO, new, False, dt)
     for ln in range(nv):
-        c_roll = _saturate_int16(B[_RRO * LN + ln])
-        c_pitch = _saturate_int16(B[_PRO * LN + ln])
-        c_yaw = -_saturate_int16(B[_YRO * LN + ln])
-        thrust = B[THRUST * LN + ln]
-        t = int(thrust) if 0.0 <= thrust < _THRUST_FAST else 0   # else: the fix-up's
-        m1, m2, m3, m4 = _mix_int(t, c_roll, c_pitch, c_yaw)
+        c_roll = _saturate_int16(_f32(B[_RRO * LN + ln]))
+        c_pitch = _saturate_int16(_f32(B[_PRO * LN + ln]))
+        c_yaw = -_saturate_int16(_f32(B[_YRO * LN + ln]))
+        m1, m2, m3, m4 = _mix(_f32(B[THRUST * LN + ln]), c_roll, c_pitch, c_yaw)
         m1, m2, m3, m4 = _saturate_motors(new, m1, m2, m3, m4, BI[_IDLE * LN + ln])
         BI[C_ROLL * LN + ln] = c_roll
         BI[C_PITCH * LN + ln] = c_pitch
@@ -1323,17 +1324,16 @@ def _firmware_tick(B: np.ndarray, BI: np.ndarray, nv: int, nl: int, alive: np.nd
         _lanes_gyro_lpf(B, nv, GX1, _GYX, _GFX, c)
         _lanes_gyro_lpf(B, nv, GY1, _GYY, _GFY, c)
         _lanes_gyro_lpf(B, nv, GZ1, _GYZ, _GFZ, c)
-    else:
+    else:  # sensorData.gyro as it is (float32)
         for ln in range(nv):
-            B[_GFX * LN + ln] = B[_GYX * LN + ln]
-            B[_GFY * LN + ln] = B[_GYY * LN + ln]
-            B[_GFZ * LN + ln] = B[_GYZ * LN + ln]
+            B[_GFX * LN + ln] = _f32(B[_GYX * LN + ln])
+            B[_GFY * LN + ln] = _f32(B[_GYY * LN + ln])
+            B[_GFZ * LN + ln] = _f32(B[_GYZ * LN + ln])
     if new:
         for ln in range(nl):
             if alive[ln] and has_sp != (BI[PREV_MODE * LN + ln] == 1):
                 BI[PREV_MODE * LN + ln] = 1 if has_sp else 0
-                _reinitialize(B, ln, B[_EPX * LN + ln], B[_EPY * LN + ln], B[_EPZ * LN + ln],
-                              B[_ATT_R * LN + ln], B[_ATT_P * LN + ln], B[_ATT_Y * LN + ln])
+                _reinitialize(B, ln)
     if tick % ATTITUDE_DIVIDER != 0:
         # not an attitude tick: thrust, controls and motors are the last tick's, unless
         # the thrust is 0 (then reset, motors at the mixer's output for thrust 0)
@@ -1342,8 +1342,9 @@ def _firmware_tick(B: np.ndarray, BI: np.ndarray, nv: int, nl: int, alive: np.nd
                 _thrust_zero_idle(B, BI, ln, new)
         return
     if has_sp:
+        yaw_sp = _f32(c.yaw_sp)
         for ln in range(nv):
-            B[YAW_SP * LN + ln] = c.yaw_sp
+            B[YAW_SP * LN + ln] = yaw_sp
     # position and velocity PIDs on every 10th tick (these always have a setpoint: the
     # commander gives the first one on the first of them)
     if tick % POSITION_DIVIDER == 0:
@@ -1354,20 +1355,9 @@ def _firmware_tick(B: np.ndarray, BI: np.ndarray, nv: int, nl: int, alive: np.nd
             B[ROLL_SP * LN + ln] = 0.0
             B[PITCH_SP * LN + ln] = 0.0
     _lanes_rates_and_mix(B, BI, nv, c)
-    for ln in range(nl):  # the scalar fix-up: thrust 0, or the mixer's float path
-        if not alive[ln]:
-            continue
-        thrust = B[THRUST * LN + ln]
-        if thrust == 0.0:
+    for ln in range(nl):  # the scalar fix-up: thrust 0
+        if alive[ln] and B[THRUST * LN + ln] == 0.0:
             _thrust_zero_idle(B, BI, ln, new)
-        elif not (0.0 <= thrust < _THRUST_FAST):
-            m1, m2, m3, m4 = _mix(new, thrust, BI[C_ROLL * LN + ln],
-                                  BI[C_PITCH * LN + ln], BI[C_YAW * LN + ln],
-                                  BI[_IDLE * LN + ln])
-            BI[_M0 * LN + ln] = m1
-            BI[(_M0 + 1) * LN + ln] = m2
-            BI[(_M0 + 2) * LN + ln] = m3
-            BI[(_M0 + 3) * LN + ln] = m4
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -1420,11 +1410,11 @@ def _record(B: np.ndarray, BI: np.ndarray, T: np.ndarray, row: int, k: int,
         T[row, T_SPY] = B[_SPY * LN + ln]
         T[row, T_SPZ] = B[_SPZ * LN + ln]
         T[row, T_SPYAW] = c.yaw_sp
-        vx = B[_VX_SP * LN + ln]
-        vy = B[_VY_SP * LN + ln]
+        vx = _f32(B[_VX_SP * LN + ln])
+        vy = _f32(B[_VY_SP * LN + ln])
         if c.new:
-            cosyaw = B[_COSYAW * LN + ln]
-            sinyaw = B[_SINYAW * LN + ln]
+            cosyaw = _f32(B[_COSYAW * LN + ln])
+            sinyaw = _f32(B[_SINYAW * LN + ln])
             T[row, T_VSPX] = vx * cosyaw - vy * sinyaw
             T[row, T_VSPY] = vx * sinyaw + vy * cosyaw
         else:
@@ -1550,9 +1540,10 @@ def _fly_lanes(
                 B[_SPX * LN + ln] = wp[spi, 0]
                 B[_SPY * LN + ln] = wp[spi, 1]
                 B[_SPZ * LN + ln] = wp[spi, 2]
-                yaw = B[_ATT_Y * LN + ln] * c.deg2rad
-                B[_COSYAW * LN + ln] = math.cos(yaw)
-                B[_SINYAW * LN + ln] = math.sin(yaw)
+                # position_controller.yaw_cos_sin: cosf, sinf as rounded doubles
+                yaw = _f32(B[_ATT_Y * LN + ln]) * _PI_F / _F180
+                B[_COSYAW * LN + ln] = _f32(math.cos(np.float64(yaw)))
+                B[_SINYAW * LN + ln] = _f32(math.sin(np.float64(yaw)))
         for sub in range(fw_n):
             _firmware_tick(B, BI, nv, nl, alive, fw_n * k + sub + 1, has_sp, c)
         if record and alive[0]:

@@ -11,12 +11,14 @@ Both stages run at 500 Hz with dt = 0.002 s (firmware.md §1):
   int16 (:func:`saturate_int16`).
 
 The D filters are disabled on all six PIDs in every version (15/30 Hz are defined, unused).
+Inputs and outputs are float32 (:mod:`.cfloat`); the rate outputs are ints.
 """
 
 from __future__ import annotations
 
-from math import trunc
+import numpy as np
 
+from .cfloat import INT16_MAX, ZERO, f32, to_int16_saturated
 from .pid import Pid, make_pid
 
 __all__ = ["ATTITUDE_RATE", "ATTITUDE_DT", "INT16_MAX", "AttitudeController",
@@ -25,12 +27,12 @@ __all__ = ["ATTITUDE_RATE", "ATTITUDE_DT", "INT16_MAX", "AttitudeController",
 ATTITUDE_RATE = 500
 """Hz, ``ATTITUDE_RATE`` (firmware.md §1)."""
 ATTITUDE_DT = 1.0 / ATTITUDE_RATE
-"""s, ``ATTITUDE_UPDATE_DT`` (firmware.md §1)."""
+"""s, ``ATTITUDE_UPDATE_DT`` (firmware.md §1); the PIDs hold it as float32."""
 ATTITUDE_LPF_CUTOFF = 15.0
 ATTITUDE_RATE_LPF_CUTOFF = 30.0
 """Hz, defined in the firmware but disabled (firmware.md §4, §7)."""
-INT16_MAX = 32767
-_INT16_MAX_F = 32767.0  # compared with floats: a float/int comparison is slower in CPython
+_180 = f32(180.0)
+_360 = f32(360.0)
 
 # Integration limits on ∫e dt (firmware.md §4), fixed firmware constants.
 PID_ROLL_INTEGRATION_LIMIT = 20.0
@@ -41,20 +43,8 @@ PID_PITCH_RATE_INTEGRATION_LIMIT = 33.3
 PID_YAW_RATE_INTEGRATION_LIMIT = 166.7
 
 
-def saturate_int16(value: float) -> int:
-    """``saturateSignedInt16``: clamp to ±32767 (symmetric, so it can be negated), truncate.
-
-    The C cast truncates toward 0 (``math.trunc``: the same integer as ``int()``, without the
-    cost of a type call in CPython). NaN gives 0: the firmware's comparison-based clamp lets
-    NaN through to the float→int16 conversion, which the Cortex-M4 (VCVT) turns into 0.
-    """
-    if value > _INT16_MAX_F:
-        return INT16_MAX
-    if value < -_INT16_MAX_F:
-        return -INT16_MAX
-    if value != value:
-        return 0
-    return trunc(value)
+saturate_int16 = to_int16_saturated
+"""``saturateSignedInt16`` (:func:`.cfloat.to_int16_saturated`)."""
 
 
 class AttitudeController:
@@ -92,8 +82,9 @@ class AttitudeController:
                                 ATTITUDE_RATE_LPF_CUTOFF)
         self.roll_output = self.pitch_output = self.yaw_output = 0
 
-    def correct_attitude(self, roll: float, pitch: float, yaw: float, roll_sp: float,
-                         pitch_sp: float, yaw_sp: float) -> tuple[float, float, float]:
+    def correct_attitude(self, roll: np.float32, pitch: np.float32, yaw: np.float32,
+                         roll_sp: np.float32, pitch_sp: np.float32, yaw_sp: np.float32
+                         ) -> tuple[np.float32, np.float32, np.float32]:
         """``attitudeControllerCorrectAttitudePID``: return the rate setpoints (deg/s)."""
         roll_rate_sp = self.pid_roll.update(roll_sp, roll)
         pitch_rate_sp = self.pid_pitch.update(pitch_sp, pitch)
@@ -101,19 +92,20 @@ class AttitudeController:
         if self.yaw_error_outside:
             # Old: wrap once outside the PID, inject with pidSetError (firmware.md §7).
             err = yaw_sp - yaw
-            if err > 180.0:
-                err -= 360.0
-            elif err < -180.0:
-                err += 360.0
+            if err > _180:
+                err = err - _360
+            elif err < -_180:
+                err = err + _360
             pid_yaw.set_error(err)
             yaw_rate_sp = pid_yaw.update(yaw_sp, yaw, False)
         else:
             yaw_rate_sp = pid_yaw.update(yaw_sp, yaw)  # isYawAngle wraps inside
         return roll_rate_sp, pitch_rate_sp, yaw_rate_sp
 
-    def correct_rate(self, roll_rate: float, pitch_rate: float, yaw_rate: float,
-                     roll_rate_sp: float, pitch_rate_sp: float,
-                     yaw_rate_sp: float) -> tuple[int, int, int]:
+    def correct_rate(self, roll_rate: np.float32, pitch_rate: np.float32,
+                     yaw_rate: np.float32, roll_rate_sp: np.float32,
+                     pitch_rate_sp: np.float32, yaw_rate_sp: np.float32
+                     ) -> tuple[int, int, int]:
         """``attitudeControllerCorrectRatePID``: outputs saturated to int16 (firmware.md §7).
 
         ``pitch_rate`` is in the legacy sign; the caller passes −gyro.y (firmware.md §6).
@@ -131,12 +123,12 @@ class AttitudeController:
         """``attitudeControllerGetActuatorOutput``: (roll, pitch, yaw) int16, yaw not negated."""
         return self.roll_output, self.pitch_output, self.yaw_output
 
-    def reset_all(self, roll: float, pitch: float, yaw: float) -> None:
+    def reset_all(self, roll: np.float32, pitch: np.float32, yaw: np.float32) -> None:
         """``attitudeControllerResetAllPID``: attitude PIDs to the current attitude (2026; 2021
         ignores it), rate PIDs to 0 (firmware.md §6)."""
         self.pid_roll.reset(roll)
         self.pid_pitch.reset(pitch)
         self.pid_yaw.reset(yaw)
-        self.pid_roll_rate.reset(0.0)
-        self.pid_pitch_rate.reset(0.0)
-        self.pid_yaw_rate.reset(0.0)
+        self.pid_roll_rate.reset(ZERO)
+        self.pid_pitch_rate.reset(ZERO)
+        self.pid_yaw_rate.reset(ZERO)

@@ -22,8 +22,12 @@ absolute (x, y, z, yaw).
 
 This module is only the orchestration of ``controllerPid``: every computation is a call into
 the stage modules (:mod:`.lpf2p`, :mod:`.position_controller`, :mod:`.attitude_controller`,
-:mod:`.power_distribution`), one call per firmware function. ``test/test_firmware_controller.py``
-pins its outputs bit for bit to recorded ones and replays the real firmware's vectors.
+:mod:`.power_distribution`), one call per firmware function. The firmware's structs hold
+float32: the inputs are rounded to float32 as they are written into them (``state_t``,
+``sensorData_t``, ``setpoint_t``), and everything after is float32 arithmetic
+(:mod:`.cfloat`); the read-outs give those float32 values as Python floats.
+``test/test_firmware_controller.py`` replays the real firmware's recorded vectors through it
+(every PWM equal) and pins its outputs bit for bit to recorded ones.
 """
 
 from __future__ import annotations
@@ -31,7 +35,10 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
+import numpy as np
+
 from .attitude_controller import ATTITUDE_RATE, AttitudeController
+from .cfloat import ZERO, f32
 from .lpf2p import Lpf2p
 from .params import check_variant, default_params, validate_params
 from .position_controller import POSITION_RATE, PositionController, make_position_controller
@@ -49,11 +56,18 @@ ATTITUDE_DIVIDER = RATE_MAIN_LOOP // ATTITUDE_RATE  # 2
 POSITION_DIVIDER = RATE_MAIN_LOOP // POSITION_RATE  # 10
 
 Vec3 = tuple[float, float, float]
+Vec3f = tuple[np.float32, np.float32, np.float32]
 Setpoint = tuple[float, float, float, float]
 
-_ZERO3 = (0.0, 0.0, 0.0)
+_ZERO3 = (ZERO, ZERO, ZERO)
 _ABS3 = (True, True, True)
 _DISABLED3 = (False, False, False)
+
+
+def _f32x3(v: Vec3) -> Vec3f:
+    """Three values written into a float32 struct (``state.position``, …)."""
+    x, y, z = v
+    return f32(x), f32(y), f32(z)
 
 
 def _check_gyro_lpf(gyro_lpf_hz: float) -> float:
@@ -98,7 +112,7 @@ class FirmwareController:
         self._idle = int(full["powerDist.idleThrust"])
         # powerDistribution + the variant's saturation (firmware.md §8)
         self._mixer = power_distribution_2026 if self._new else power_distribution_2021
-        self._motors_zero = self._mixer(0.0, 0, 0, 0, self._idle)
+        self._motors_zero = self._mixer(ZERO, 0, 0, 0, self._idle)
         self.reset()
 
     def reset(self) -> None:
@@ -110,13 +124,13 @@ class FirmwareController:
             self._gyro_lpf = None
         self._pos: PositionController = make_position_controller(self._variant, self._params)
         self._att = AttitudeController(self._variant, self._params)
-        self._roll_sp = self._pitch_sp = self._yaw_sp = 0.0  # attitudeDesired
+        self._roll_sp = self._pitch_sp = self._yaw_sp = ZERO  # attitudeDesired
         self._rate_sp = _ZERO3  # rateDesired
-        self._thrust = 0.0  # actuatorThrust
+        self._thrust = ZERO  # actuatorThrust
         self._control = (0, 0, 0)
         self._prev_mode_abs = False  # the firmware's zero-initialised mode struct
         self._motors = (0, 0, 0, 0)
-        self._gx = self._gy = self._gz = 0.0
+        self._gx = self._gy = self._gz = ZERO
 
     def step(self, tick: int, setpoint: Setpoint | None, position: Vec3, velocity: Vec3,
              attitude_deg: Vec3, gyro_deg_s: Vec3) -> tuple[int, int, int, int]:
@@ -125,8 +139,11 @@ class FirmwareController:
         Units (firmware.md §9): setpoint (x, y, z m world ENU, yaw deg) or None; position m;
         velocity m/s world; attitude deg (roll, legacy pitch + = nose up, yaw); gyro deg/s body.
         """
-        # -- sensor driver: applyAxis3fLpf, lpf2pApply on each gyro axis (§1, §3) --
+        # -- sensor driver: sensorData.gyro (float32), applyAxis3fLpf (§1, §3) --
         gx, gy, gz = gyro_deg_s
+        gx = f32(gx)
+        gy = f32(gy)
+        gz = f32(gz)
         lpf = self._gyro_lpf
         if lpf is not None:
             lpf_x, lpf_y, lpf_z = lpf
@@ -141,30 +158,31 @@ class FirmwareController:
         mode_abs = setpoint is not None
         if self._new and mode_abs is not self._prev_mode_abs:
             self._prev_mode_abs = mode_abs
-            self._reinitialize(position, attitude_deg)
+            self._reinitialize(_f32x3(position), _f32x3(attitude_deg))
         if tick % ATTITUDE_DIVIDER:
             # No stage runs; thrust and controls are those of the last tick, so power
             # distribution would give the last motors again -- unless the thrust is 0
             # (zeroed and reset every tick, §6 step 5).
-            if self._thrust == 0:
-                self._thrust_zero(position, attitude_deg)
+            if self._thrust == ZERO:
+                self._thrust_zero(_f32x3(position), _f32x3(attitude_deg))
                 self._motors = self._motors_zero
             return self._motors
 
-        roll, pitch, yaw = attitude_deg
+        attitude = _f32x3(attitude_deg)
+        roll, pitch, yaw = attitude
         if mode_abs:
-            self._yaw_sp = setpoint[3]
+            self._yaw_sp = f32(setpoint[3])
         if tick % POSITION_DIVIDER == 0:
             if mode_abs:
-                sp_pos, modes = (setpoint[0], setpoint[1], setpoint[2]), _ABS3
+                sp_pos, modes = (f32(setpoint[0]), f32(setpoint[1]), f32(setpoint[2])), _ABS3
             else:
                 sp_pos, modes = _ZERO3, _DISABLED3
             self._roll_sp, self._pitch_sp, self._thrust = self._pos.update(
-                sp_pos, _ZERO3, modes, False, position, velocity, yaw)
+                sp_pos, _ZERO3, modes, False, _f32x3(position), _f32x3(velocity), yaw)
         if not mode_abs:
             # Manual overrides with the null setpoint: thrust and roll/pitch from it (0).
-            self._thrust = 0.0
-            self._roll_sp = self._pitch_sp = 0.0
+            self._thrust = ZERO
+            self._roll_sp = self._pitch_sp = ZERO
         att = self._att
         self._rate_sp = rr, pr, yr = att.correct_attitude(roll, pitch, yaw, self._roll_sp,
                                                          self._pitch_sp, self._yaw_sp)
@@ -172,8 +190,8 @@ class FirmwareController:
 
         # -- control.thrust = latest thrust; thrust 0 → zero + reset (§6); mixing (§8) --
         thrust = self._thrust
-        if thrust == 0:
-            self._thrust_zero(position, attitude_deg)
+        if thrust == ZERO:
+            self._thrust_zero(_f32x3(position), attitude)
             self._motors = motors = self._motors_zero
             return motors
         c_yaw = -c_yaw  # control.yaw is the negated yaw output (§6)
@@ -181,7 +199,7 @@ class FirmwareController:
         self._motors = motors = self._mixer(thrust, c_roll, c_pitch, c_yaw, self._idle)
         return motors
 
-    def _reinitialize(self, position: Vec3, attitude: Vec3) -> None:
+    def _reinitialize(self, position: Vec3f, attitude: Vec3f) -> None:
         """2026.08 ``controllerPidReinitialize`` (firmware.md §6): position PIDs to the
         current position, velocity PIDs to 0, D filters re-initialised, attitude PIDs to the
         current attitude, rate PIDs to 0, roll/pitch setpoint to the current roll/pitch."""
@@ -192,7 +210,7 @@ class FirmwareController:
         self._roll_sp = attitude[0]
         self._pitch_sp = attitude[1]
 
-    def _thrust_zero(self, position: Vec3, attitude: Vec3) -> None:
+    def _thrust_zero(self, position: Vec3f, attitude: Vec3f) -> None:
         """control.thrust == 0 (firmware.md §6): zero controls, reset all 12 PIDs."""
         self._control = (0, 0, 0)
         self._att.reset_all(attitude[0], attitude[1], attitude[2])
@@ -218,23 +236,32 @@ class FirmwareController:
 
     @property
     def velocity_setpoint(self) -> Vec3:
-        """(vx, vy, vz) m/s world, as computed on the last position tick."""
-        return self._pos.velocity_setpoint
+        """(vx, vy, vz) m/s world, as computed on the last position tick (float32 values)."""
+        x, y, z = self._pos.velocity_setpoint
+        return (float(x), float(y), float(z))
+
+    @property
+    def velocity_desired(self) -> Vec3:
+        """The velocity PIDs' desired values (the firmware's ``posCtl.targetVX/VY/VZ``), m/s:
+        yaw-aligned frame for x, y on 2026.08, world frame on 2021.06."""
+        x, y, z = self._pos.velocity_desired
+        return (float(x), float(y), float(z))
 
     @property
     def attitude_setpoint(self) -> Vec3:
         """(roll, pitch legacy, yaw) deg: the firmware's ``attitudeDesired`` after the tick."""
-        return (self._roll_sp, self._pitch_sp, self._yaw_sp)
+        return (float(self._roll_sp), float(self._pitch_sp), float(self._yaw_sp))
 
     @property
     def rate_setpoint(self) -> Vec3:
         """(roll, pitch legacy, yaw) deg/s: ``rateDesired`` of the last attitude tick."""
-        return self._rate_sp
+        r, p, y = self._rate_sp
+        return (float(r), float(p), float(y))
 
     @property
     def thrust(self) -> float:
-        """control.thrust, PWM counts (float)."""
-        return self._thrust
+        """``actuatorThrust`` (= control.thrust), PWM counts, a float32 value."""
+        return float(self._thrust)
 
     @property
     def control(self) -> tuple[int, int, int]:
@@ -249,7 +276,7 @@ class FirmwareController:
     @property
     def gyro_filtered(self) -> Vec3:
         """The gyro after the driver's low-pass, deg/s body (y not negated)."""
-        return (self._gx, self._gy, self._gz)
+        return (float(self._gx), float(self._gy), float(self._gz))
 
     def __repr__(self) -> str:
         return (f"FirmwareController(variant={self._variant!r}, "

@@ -21,38 +21,46 @@ Behaviour kept from the firmware (firmware.md §3, "Differences from, and additi
    keeps its previous coefficients and state. :attr:`Lpf2p.initialised` tells which case holds.
    Callers that want "no filter" (the ``gyro_lpf_hz=0`` option) simply do not call ``apply``.
 
-The arithmetic is in double precision (the firmware uses float32); see the package docstring.
+The arithmetic is the firmware's float32 (:mod:`.cfloat`): coefficients, delay line and
+output are float32, each expression evaluated in the C's order.
 """
 
 from __future__ import annotations
 
-import math
+import numpy as np
+
+from .cfloat import M_PI_F, ZERO, cosf, f32, tanf
 
 __all__ = ["Lpf2p", "lpf2p_coefficients"]
 
-_TWO_COS_PI_4 = 2.0 * math.cos(math.pi / 4.0)  # = √2, the Butterworth damping term (§3)
+_ONE = f32(1.0)
+_TWO = f32(2.0)
+_FOUR = f32(4.0)
 
 
-def lpf2p_coefficients(sample_freq: float, cutoff_freq: float) -> tuple[float, float, float,
-                                                                          float, float]:
+def lpf2p_coefficients(sample_freq: float, cutoff_freq: float
+                       ) -> tuple[np.float32, np.float32, np.float32, np.float32, np.float32]:
     """Return (b0, b1, b2, a1, a2) for ``lpf2pInit(sample_freq, cutoff_freq)`` (firmware.md §3).
 
     F = fs/fc, Ω = tan(π/F), c = 1 + 2cos(π/4)·Ω + Ω²; b0 = Ω²/c, b1 = 2·b0, b2 = b0,
-    a1 = 2(Ω² − 1)/c, a2 = (1 − 2cos(π/4)·Ω + Ω²)/c. Raises ValueError for cutoff ≤ 0 (the
-    firmware sets no coefficients then; :class:`Lpf2p` models that case itself).
+    a1 = 2(Ω² − 1)/c, a2 = (1 − 2cos(π/4)·Ω + Ω²)/c, in float32 and the C's order of
+    evaluation (``tanf``/``cosf`` as rounded doubles, :mod:`.cfloat`). Raises ValueError
+    for cutoff ≤ 0 (the firmware sets no coefficients then; :class:`Lpf2p` models that
+    case itself).
     """
     if not cutoff_freq > 0.0:
         raise ValueError(f"cutoff_freq: must be > 0 to define coefficients, got {cutoff_freq!r}")
     if not sample_freq > 0.0:
         raise ValueError(f"sample_freq: must be > 0, got {sample_freq!r}")
-    fr = sample_freq / cutoff_freq
-    ohm = math.tan(math.pi / fr)
-    c = 1.0 + _TWO_COS_PI_4 * ohm + ohm * ohm
+    fr = f32(sample_freq) / f32(cutoff_freq)
+    ohm = tanf(M_PI_F / fr)
+    two_cos = _TWO * cosf(M_PI_F / _FOUR)
+    c = _ONE + two_cos * ohm + ohm * ohm
     b0 = ohm * ohm / c
-    b1 = 2.0 * b0
+    b1 = _TWO * b0
     b2 = b0
-    a1 = 2.0 * (ohm * ohm - 1.0) / c
-    a2 = (1.0 - _TWO_COS_PI_4 * ohm + ohm * ohm) / c
+    a1 = _TWO * (ohm * ohm - _ONE) / c
+    a2 = (_ONE - two_cos * ohm + ohm * ohm) / c
     return b0, b1, b2, a1, a2
 
 
@@ -67,8 +75,8 @@ class Lpf2p:
 
     def __init__(self, sample_freq: float, cutoff_freq: float) -> None:
         # The firmware's filter structs are static, i.e. zero-initialised before lpf2pInit.
-        self.b0 = self.b1 = self.b2 = self.a1 = self.a2 = 0.0
-        self.d1 = self.d2 = 0.0
+        self.b0 = self.b1 = self.b2 = self.a1 = self.a2 = ZERO
+        self.d1 = self.d2 = ZERO
         self.sample_freq = float(sample_freq)
         self.cutoff_freq = 0.0
         self.initialised = False
@@ -81,7 +89,7 @@ class Lpf2p:
         """
         if not cutoff_freq > 0.0:
             return
-        self.d1 = self.d2 = 0.0
+        self.d1 = self.d2 = ZERO
         if (self.initialised and sample_freq == self.sample_freq
                 and cutoff_freq == self.cutoff_freq):
             return  # same coefficients as computing them again (2026.08 re-inits every tick)
@@ -91,29 +99,29 @@ class Lpf2p:
         self.cutoff_freq = float(cutoff_freq)
         self.initialised = True
 
-    def apply(self, sample: float) -> float:
-        """``lpf2pApply``: one sample in, one filtered sample out (firmware.md §3)."""
+    def apply(self, sample: np.float32) -> np.float32:
+        """``lpf2pApply``: one float32 sample in, one filtered sample out (firmware.md §3)."""
         d1 = self.d1
         d2 = self.d2
-        s = sample - self.a1 * d1 - self.a2 * d2
-        if s - s != 0.0:  # not finite (inf − inf and NaN − NaN are NaN): §3 item 2
+        s = sample - d1 * self.a1 - d2 * self.a2
+        if s - s != ZERO:  # not finite (inf − inf and NaN − NaN are NaN): §3 item 2
             s = sample
         self.d2 = d1
         self.d1 = s
-        return self.b0 * s + self.b1 * d1 + self.b2 * d2
+        return s * self.b0 + d1 * self.b1 + d2 * self.b2
 
-    def reset(self, sample: float) -> float:
+    def reset(self, sample: np.float32) -> np.float32:
         """``lpf2pReset``: pre-load the delay line with the DC state of ``sample``, then apply.
 
         After this the filter sits in steady state at ``sample`` (DC gain 1). Returns the output
         for ``sample``. If the filter has no coefficients the delay line is left at 0.
         """
         den = self.b0 + self.b1 + self.b2
-        dval = sample / den if den != 0.0 else 0.0
+        dval = sample / den if den != ZERO else ZERO
         self.d1 = self.d2 = dval
         return self.apply(sample)
 
     def clear(self) -> None:
         """Zero the delay line, keeping the coefficients (what re-running lpf2pInit does)."""
-        self.d1 = self.d2 = 0.0
+        self.d1 = self.d2 = ZERO
 

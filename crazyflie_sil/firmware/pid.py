@@ -14,10 +14,12 @@ One :meth:`update` per controller tick does, in this order (firmware.md §2 step
    the **state**, not ki·∫e dt — and the current error is included before the output is formed;
    I = ki·∫e dt;
 5. (2026.08 only) FF = kff·desired;
-6. output = P + I + D (+ FF), clamped to ±output_limit unless output_limit is 0;
+6. output = P + D + I (+ FF), clamped to ±output_limit unless output_limit is 0;
 7. the previous error (2021.06) or previous measurement (2026.08) is stored.
 
-Clamps use C ``constrain`` semantics: a NaN passes through unchanged.
+Clamps are C's ``constrain`` (``fminf(max, fmaxf(min, v))``: a NaN becomes the lower bound).
+Arithmetic is float32 in the C's order (:mod:`.cfloat`): ``output`` starts at 0.0f and gets
+P, then D, then I (then FF) added, each term rounded on its own.
 
 The two classes share their fields; :func:`make_pid` picks the class from the variant name.
 This is the only PID in the Python core: all twelve PIDs of the controller, 500 Hz attitude
@@ -29,10 +31,16 @@ firmware's pure logging fields (outP, outI, deriv, output, …) are not kept.
 
 from __future__ import annotations
 
+import numpy as np
+
+from .cfloat import ZERO, constrain, f32
 from .lpf2p import Lpf2p
 
 __all__ = ["DEFAULT_PID_INTEGRATION_LIMIT", "DEFAULT_PID_OUTPUT_LIMIT", "Pid", "Pid2021",
            "Pid2026", "make_pid"]
+
+_180 = f32(180.0)
+_360 = f32(360.0)
 
 DEFAULT_PID_INTEGRATION_LIMIT = 5000.0
 """``DEFAULT_PID_INTEGRATION_LIMIT`` (firmware.md §2): the library default, acts as "no limit"."""
@@ -46,7 +54,8 @@ class Pid:
 
     Not used directly: :class:`Pid2021` and :class:`Pid2026` implement :meth:`update` and
     :meth:`reset`. ``dt`` is the compile-time loop period of the stage (firmware.md §1),
-    ``sampling_rate``/``cutoff_freq`` parameterise the optional D-term filter.
+    ``sampling_rate``/``cutoff_freq`` parameterise the optional D-term filter. Gains, limits
+    and dt are stored as the float32 the firmware's struct holds (2.2 → 2.2000000476837158).
     """
 
     __slots__ = ("kp", "ki", "kd", "kff", "dt", "i_limit", "output_limit", "error",
@@ -61,27 +70,28 @@ class Pid:
         """``pidInit``: gains, dt, limits and filter set up, state zeroed (firmware.md §2)."""
         if not dt > 0.0:
             raise ValueError(f"dt: must be > 0, got {dt!r}")
-        self.kp = float(kp)
-        self.ki = float(ki)
-        self.kd = float(kd)
-        self.kff = float(kff)
-        self.dt = float(dt)
-        self.i_limit = float(i_limit)
-        self.output_limit = float(output_limit)
+        self.kp = f32(kp)
+        self.ki = f32(ki)
+        self.kd = f32(kd)
+        self.kff = f32(kff)
+        self.dt = f32(dt)
+        self.i_limit = f32(i_limit)
+        self.output_limit = f32(output_limit)
         self.is_yaw_angle = bool(is_yaw_angle)
         self.enable_d_filter = bool(enable_d_filter)
         self.sampling_rate = float(sampling_rate) if sampling_rate is not None else 1.0 / dt
         self.cutoff_freq = float(cutoff_freq)
         self.d_filter = Lpf2p(self.sampling_rate, self.cutoff_freq)
-        self.error = 0.0
-        self.prev_error = 0.0
-        self.prev_measured = 0.0
-        self.integ = 0.0
+        self.error = ZERO
+        self.prev_error = ZERO
+        self.prev_measured = ZERO
+        self.integ = ZERO
 
-    def update(self, desired: float, measured: float, update_error: bool = True) -> float:
+    def update(self, desired: np.float32, measured: np.float32,
+               update_error: bool = True) -> np.float32:
         raise NotImplementedError  # pragma: no cover
 
-    def reset(self, actual: float = 0.0) -> None:
+    def reset(self, actual: np.float32 = ZERO) -> None:
         raise NotImplementedError  # pragma: no cover
 
     def filter_reset(self) -> None:
@@ -94,11 +104,12 @@ class Pid2021(Pid):
 
     __slots__ = ()
 
-    def set_error(self, error: float) -> None:
+    def set_error(self, error: np.float32) -> None:
         """``pidSetError``: the error used by the next ``update(..., update_error=False)``."""
         self.error = error
 
-    def update(self, desired: float, measured: float, update_error: bool = True) -> float:
+    def update(self, desired: np.float32, measured: np.float32,
+               update_error: bool = True) -> np.float32:
         """``pidUpdate``: one step with ``desired``/``measured``; returns the output."""
         if update_error:
             error = desired - measured
@@ -106,39 +117,35 @@ class Pid2021(Pid):
         else:
             error = self.error
         dt = self.dt
+        output = ZERO + self.kp * error
         deriv = (error - self.prev_error) / dt
         if self.enable_d_filter:
             deriv = self.d_filter.apply(deriv)
         if deriv != deriv:  # NaN → 0 (firmware.md §2 step 3)
-            deriv = 0.0
+            deriv = ZERO
+        output = output + self.kd * deriv
         integ = self.integ + error * dt
         lim = self.i_limit
-        if lim != 0.0:
-            if integ < -lim:
-                integ = -lim
-            elif integ > lim:
-                integ = lim
+        if lim != ZERO:
+            integ = constrain(integ, -lim, lim)
         self.integ = integ
-        output = self.kp * error + self.ki * integ + self.kd * deriv
+        output = output + self.ki * integ
         lim = self.output_limit
-        if lim != 0.0:
-            if output < -lim:
-                output = -lim
-            elif output > lim:
-                output = lim
+        if lim != ZERO:
+            output = constrain(output, -lim, lim)
         self.prev_error = error
         return output
 
-    def reset(self, actual: float = 0.0) -> None:
+    def reset(self, actual: np.float32 = ZERO) -> None:
         """``pidReset(pid)``: error, previous error, integral and derivative to 0.
 
         ``actual`` is ignored (the old signature has none). The D-filter state is **not**
         cleared, and with prev_error = 0 the next update sees a derivative jump of e/dt if
         kd ≠ 0 — the derivative kick of firmware.md §2 and §12.
         """
-        self.error = 0.0
-        self.prev_error = 0.0
-        self.integ = 0.0
+        self.error = ZERO
+        self.prev_error = ZERO
+        self.integ = ZERO
 
 
 class Pid2026(Pid):
@@ -146,51 +153,50 @@ class Pid2026(Pid):
 
     __slots__ = ()
 
-    def update(self, desired: float, measured: float, update_error: bool = True) -> float:
+    def update(self, desired: np.float32, measured: np.float32,
+               update_error: bool = True) -> np.float32:
         """``pidUpdate``: one step; the error is always recomputed (``update_error`` ignored)."""
         error = desired - measured
-        delta = self.prev_measured - measured
         if self.is_yaw_angle:
-            if error > 180.0:
-                error -= 360.0
-            elif error < -180.0:
-                error += 360.0
-            if delta > 180.0:
-                delta -= 360.0
-            elif delta < -180.0:
-                delta += 360.0
+            if error > _180:
+                error = error - _360
+            elif error < -_180:
+                error = error + _360
+        output = ZERO + self.kp * error
+        delta = -(measured - self.prev_measured)
+        if self.is_yaw_angle:
+            if delta > _180:
+                delta = delta - _360
+            elif delta < -_180:
+                delta = delta + _360
         dt = self.dt
         deriv = delta / dt
         if self.enable_d_filter:
             deriv = self.d_filter.apply(deriv)
         if deriv != deriv:
-            deriv = 0.0
+            deriv = ZERO
+        output = output + self.kd * deriv
         integ = self.integ + error * dt
         lim = self.i_limit
-        if lim != 0.0:
-            if integ < -lim:
-                integ = -lim
-            elif integ > lim:
-                integ = lim
+        if lim != ZERO:
+            integ = constrain(integ, -lim, lim)
         self.integ = integ
-        output = self.kp * error + self.ki * integ + self.kd * deriv + self.kff * desired
+        output = output + self.ki * integ
+        output = output + self.kff * desired
         lim = self.output_limit
-        if lim != 0.0:
-            if output < -lim:
-                output = -lim
-            elif output > lim:
-                output = lim
+        if lim != ZERO:
+            output = constrain(output, -lim, lim)
         self.prev_measured = measured
         return output
 
-    def reset(self, actual: float = 0.0) -> None:
+    def reset(self, actual: np.float32 = ZERO) -> None:
         """``pidReset(pid, actual)``: error, integral, derivative to 0, prev measurement = actual.
 
         Starting the derivative from the current measurement means no kick (firmware.md §2).
         The D filter is re-initialised separately by :meth:`filter_reset`.
         """
-        self.error = 0.0
-        self.integ = 0.0
+        self.error = ZERO
+        self.integ = ZERO
         self.prev_measured = actual
 
 

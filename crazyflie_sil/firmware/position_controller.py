@@ -22,12 +22,17 @@ are set once in ``__init__`` (same numbers). All six PIDs have their derivative 
 Axes not in absolute mode take the commanded velocity instead (world frame unless
 ``velocity_body``); the emulated setpoint source only uses absolute mode, and "no setpoint"
 (all modes disabled, zero velocity) — see :mod:`.controller`.
+
+Arithmetic is float32 in the C's order (:mod:`.cfloat`): the yaw in radians is
+``(yaw · (float)M_PI) / 180.0f``, its sine and cosine ``sinf``/``cosf``; limits, gains and the
+thrust base/minimum are the float32 (or uint16) values of the firmware's variables.
 """
 
 from __future__ import annotations
 
-import math
+import numpy as np
 
+from .cfloat import M_PI_F, ZERO, constrain, cosf, f32, sinf
 from .pid import Pid, make_pid
 
 __all__ = ["POSITION_RATE", "POSITION_DT", "THRUST_SCALE", "VEL_MAX_OVERHEAD",
@@ -49,7 +54,17 @@ Z_VEL_MAX_FLOOR = 0.5
 """m/s, floor of the z position-PID limit "for the ROS landing detector" (firmware.md §5)."""
 UINT16_MAX = 65535
 
-_DEG2RAD = math.pi / 180.0
+_180 = f32(180.0)
+_UINT16_MAX_F = f32(UINT16_MAX)
+_OVERHEAD = f32(VEL_MAX_OVERHEAD)  # velMaxOverhead = rpLimitOverhead = 1.10f
+_Z_VEL_FLOOR = f32(Z_VEL_MAX_FLOOR)
+Vec3f = tuple[np.float32, np.float32, np.float32]
+
+
+def yaw_cos_sin(yaw_deg: np.float32) -> tuple[np.float32, np.float32]:
+    """``cosf(yaw * (float)M_PI / 180.0f)`` and the ``sinf`` of the same (both variants)."""
+    yaw = yaw_deg * M_PI_F / _180
+    return cosf(yaw), sinf(yaw)
 
 
 class PositionController:
@@ -57,23 +72,25 @@ class PositionController:
 
     __slots__ = ("variant", "pid_x", "pid_y", "pid_z", "pid_vx", "pid_vy", "pid_vz",
                  "thrust_base", "thrust_min", "thrust_scale", "roll_limit", "pitch_limit",
-                 "x_vel_max", "y_vel_max", "z_vel_max", "velocity_setpoint")
+                 "x_vel_max", "y_vel_max", "z_vel_max", "velocity_setpoint",
+                 "velocity_desired")
 
     def __init__(self, variant: str, params: dict[str, float]) -> None:
         self.variant = variant
         new = variant == "2026.08"
         if new:
-            self.roll_limit = params["posCtlPid.rLimit"]
-            self.pitch_limit = params["posCtlPid.pLimit"]
-            self.x_vel_max = params["posCtlPid.xVelMax"]
-            self.y_vel_max = params["posCtlPid.yVelMax"]
+            self.roll_limit = f32(params["posCtlPid.rLimit"])
+            self.pitch_limit = f32(params["posCtlPid.pLimit"])
+            self.x_vel_max = f32(params["posCtlPid.xVelMax"])
+            self.y_vel_max = f32(params["posCtlPid.yVelMax"])
         else:
-            self.roll_limit = self.pitch_limit = params["posCtlPid.rpLimit"]
-            self.x_vel_max = self.y_vel_max = params["posCtlPid.xyVelMax"]
-        self.z_vel_max = params["posCtlPid.zVelMax"]
-        self.thrust_base = params["posCtlPid.thrustBase"]
-        self.thrust_min = params["posCtlPid.thrustMin"]
-        self.thrust_scale = THRUST_SCALE
+            self.roll_limit = self.pitch_limit = f32(params["posCtlPid.rpLimit"])
+            self.x_vel_max = self.y_vel_max = f32(params["posCtlPid.xyVelMax"])
+        self.z_vel_max = f32(params["posCtlPid.zVelMax"])
+        # uint16_t in the firmware's struct; the parameter tree holds integers
+        self.thrust_base = f32(int(params["posCtlPid.thrustBase"]))
+        self.thrust_min = f32(int(params["posCtlPid.thrustMin"]))
+        self.thrust_scale = f32(THRUST_SCALE)
 
         def pid(group: str, ax: str, limit: float) -> Pid:
             kff = params.get(f"{group}.{ax}Kff", 0.0)
@@ -82,45 +99,49 @@ class PositionController:
                             sampling_rate=POSITION_RATE, cutoff_freq=POS_VEL_FILTER_CUTOFF,
                             enable_d_filter=True, output_limit=limit)
 
-        # Output limits as positionController / velocityController set them (firmware.md §5).
-        self.pid_x = pid("posCtlPid", "x", self.x_vel_max * VEL_MAX_OVERHEAD)
-        self.pid_y = pid("posCtlPid", "y", self.y_vel_max * VEL_MAX_OVERHEAD)
-        self.pid_z = pid("posCtlPid", "z", max(self.z_vel_max, Z_VEL_MAX_FLOOR)
-                         * VEL_MAX_OVERHEAD)
+        # Output limits as positionController / velocityController set them (firmware.md §5),
+        # in float32: xVelMax * velMaxOverhead, fmaxf(zVelMax, 0.5f) * velMaxOverhead, …
+        self.pid_x = pid("posCtlPid", "x", self.x_vel_max * _OVERHEAD)
+        self.pid_y = pid("posCtlPid", "y", self.y_vel_max * _OVERHEAD)
+        z_vel_max = self.z_vel_max
+        if not z_vel_max >= _Z_VEL_FLOOR:  # fmaxf: NaN gives the other operand
+            z_vel_max = _Z_VEL_FLOOR
+        self.pid_z = pid("posCtlPid", "z", z_vel_max * _OVERHEAD)
         # VX feeds pitch, VY feeds roll (firmware.md §5).
-        self.pid_vx = pid("velCtlPid", "vx", self.pitch_limit * RP_LIMIT_OVERHEAD)
-        self.pid_vy = pid("velCtlPid", "vy", self.roll_limit * RP_LIMIT_OVERHEAD)
-        self.pid_vz = pid("velCtlPid", "vz", (UINT16_MAX // 2) / self.thrust_scale)
-        self.velocity_setpoint = (0.0, 0.0, 0.0)
+        self.pid_vx = pid("velCtlPid", "vx", self.pitch_limit * _OVERHEAD)
+        self.pid_vy = pid("velCtlPid", "vy", self.roll_limit * _OVERHEAD)
+        self.pid_vz = pid("velCtlPid", "vz", f32(UINT16_MAX // 2) / self.thrust_scale)
+        self.velocity_setpoint: Vec3f = (ZERO, ZERO, ZERO)
+        self.velocity_desired: Vec3f = (ZERO, ZERO, ZERO)
 
-    def update(self, setpoint_position: tuple[float, float, float],
-               setpoint_velocity: tuple[float, float, float],
-               mode_abs: tuple[bool, bool, bool], velocity_body: bool,
-               position: tuple[float, float, float], velocity: tuple[float, float, float],
-               yaw_deg: float) -> tuple[float, float, float]:
+    def update(self, setpoint_position: Vec3f, setpoint_velocity: Vec3f,
+               mode_abs: tuple[bool, bool, bool], velocity_body: bool, position: Vec3f,
+               velocity: Vec3f, yaw_deg: np.float32
+               ) -> tuple[np.float32, np.float32, np.float32]:
         """``positionController`` + ``velocityController``: return (roll_sp, pitch_sp, thrust).
 
         ``mode_abs`` is per axis (x, y, z): True = modeAbs (run the position PID), False = use
-        ``setpoint_velocity``. Afterwards :attr:`velocity_setpoint` holds the velocity
-        setpoint in the **world** frame (m/s), for telemetry.
+        ``setpoint_velocity``. Afterwards :attr:`velocity_desired` holds the velocity PIDs'
+        desired values in the variant's frame (the firmware's ``posCtl.targetVX`` …) and
+        :attr:`velocity_setpoint` the same in the **world** frame (m/s), for telemetry.
         """
         raise NotImplementedError  # pragma: no cover
 
-    def _thrust(self, vz_sp: float, vz: float) -> float:
+    def _thrust(self, vz_sp: np.float32, vz: np.float32) -> np.float32:
         thrust = self.pid_vz.update(vz_sp, vz) * self.thrust_scale + self.thrust_base
         if thrust < self.thrust_min:
             thrust = self.thrust_min
         return thrust
 
-    def reset_all(self, x: float, y: float, z: float) -> None:
+    def reset_all(self, x: np.float32, y: np.float32, z: np.float32) -> None:
         """``positionControllerResetAllPID``: 2021 ignores the position; 2026 resets the
         position PIDs to it and the velocity PIDs to 0 (firmware.md §2, §6)."""
         self.pid_x.reset(x)
         self.pid_y.reset(y)
         self.pid_z.reset(z)
-        self.pid_vx.reset(0.0)
-        self.pid_vy.reset(0.0)
-        self.pid_vz.reset(0.0)
+        self.pid_vx.reset(ZERO)
+        self.pid_vy.reset(ZERO)
+        self.pid_vz.reset(ZERO)
 
     def reset_filters(self) -> None:
         """Re-initialise the six D filters (2026.08 ``controllerPidReinitialize``, §6)."""
@@ -133,46 +154,38 @@ class PositionController2021(PositionController):
 
     __slots__ = ()
 
-    def update(self, setpoint_position: tuple[float, float, float],
-               setpoint_velocity: tuple[float, float, float],
-               mode_abs: tuple[bool, bool, bool], velocity_body: bool,
-               position: tuple[float, float, float], velocity: tuple[float, float, float],
-               yaw_deg: float) -> tuple[float, float, float]:
-        yaw = yaw_deg * _DEG2RAD
-        cosyaw = math.cos(yaw)
-        sinyaw = math.sin(yaw)
+    def update(self, setpoint_position: Vec3f, setpoint_velocity: Vec3f,
+               mode_abs: tuple[bool, bool, bool], velocity_body: bool, position: Vec3f,
+               velocity: Vec3f, yaw_deg: np.float32
+               ) -> tuple[np.float32, np.float32, np.float32]:
+        cosyaw, sinyaw = yaw_cos_sin(yaw_deg)
         sx, sy, sz = setpoint_position
-        svx, svy, svz = setpoint_velocity
+        vx_sp, vy_sp, vz_sp = setpoint_velocity
         x, y, z = position
         # Position stage: the result replaces setpoint.velocity (the struct is modified).
-        if velocity_body:
-            vx_sp = svx * cosyaw - svy * sinyaw
-            vy_sp = svy * cosyaw + svx * sinyaw
-        else:
-            vx_sp = svx
-            vy_sp = svy
         if mode_abs[0]:
-            vx_sp = self.pid_x.update(sx, x)
+            vx_sp_new = self.pid_x.update(sx, x)
+        elif velocity_body:
+            vx_sp_new = vx_sp * cosyaw - vy_sp * sinyaw
+        else:
+            vx_sp_new = vx_sp
         if mode_abs[1]:
             vy_sp = self.pid_y.update(sy, y)
-        vz_sp = self.pid_z.update(sz, z) if mode_abs[2] else svz
-        self.velocity_setpoint = (vx_sp, vy_sp, vz_sp)
+        elif velocity_body:
+            vy_sp = vy_sp * cosyaw + vx_sp * sinyaw
+        vx_sp = vx_sp_new
+        if mode_abs[2]:
+            vz_sp = self.pid_z.update(sz, z)
+        self.velocity_setpoint = self.velocity_desired = (vx_sp, vy_sp, vz_sp)
         # Velocity stage, world frame.
         vx, vy, vz = velocity
-        ux = self.pid_vx.update(vx_sp, vx)
-        uy = self.pid_vy.update(vy_sp, vy)
-        pitch = -(ux * cosyaw) - (uy * sinyaw)
-        roll = -(uy * cosyaw) + (ux * sinyaw)
+        roll_raw = self.pid_vx.update(vx_sp, vx)
+        pitch_raw = self.pid_vy.update(vy_sp, vy)
+        pitch = -(roll_raw * cosyaw) - (pitch_raw * sinyaw)
+        roll = -(pitch_raw * cosyaw) + (roll_raw * sinyaw)
         lim = self.roll_limit
-        if roll < -lim:
-            roll = -lim
-        elif roll > lim:
-            roll = lim
-        lim = self.pitch_limit
-        if pitch < -lim:
-            pitch = -lim
-        elif pitch > lim:
-            pitch = lim
+        roll = constrain(roll, -lim, lim)
+        pitch = constrain(pitch, -lim, lim)
         return roll, pitch, self._thrust(vz_sp, vz)
 
 
@@ -181,51 +194,42 @@ class PositionController2026(PositionController):
 
     __slots__ = ()
 
-    def update(self, setpoint_position: tuple[float, float, float],
-               setpoint_velocity: tuple[float, float, float],
-               mode_abs: tuple[bool, bool, bool], velocity_body: bool,
-               position: tuple[float, float, float], velocity: tuple[float, float, float],
-               yaw_deg: float) -> tuple[float, float, float]:
-        yaw = yaw_deg * _DEG2RAD
-        cosyaw = math.cos(yaw)
-        sinyaw = math.sin(yaw)
+    def update(self, setpoint_position: Vec3f, setpoint_velocity: Vec3f,
+               mode_abs: tuple[bool, bool, bool], velocity_body: bool, position: Vec3f,
+               velocity: Vec3f, yaw_deg: np.float32
+               ) -> tuple[np.float32, np.float32, np.float32]:
+        cosyaw, sinyaw = yaw_cos_sin(yaw_deg)
         sx, sy, sz = setpoint_position
-        svx, svy, svz = setpoint_velocity
+        gvx, gvy, vz_sp = setpoint_velocity
         x, y, z = position
-        # Everything into the yaw-aligned frame: x_b = x·cosψ + y·sinψ, y_b = −x·sinψ + y·cosψ.
-        if velocity_body:
-            vx_sp = svx
-            vy_sp = svy
-        else:
-            vx_sp = svx * cosyaw + svy * sinyaw
-            vy_sp = -svx * sinyaw + svy * cosyaw
+        # Into the yaw-aligned frame: x_b = x·cosψ + y·sinψ, y_b = −x·sinψ + y·cosψ.
         if mode_abs[0]:
             vx_sp = self.pid_x.update(sx * cosyaw + sy * sinyaw, x * cosyaw + y * sinyaw)
+        elif not velocity_body:
+            vx_sp = gvx * cosyaw + gvy * sinyaw
+        else:
+            vx_sp = gvx
         if mode_abs[1]:
             vy_sp = self.pid_y.update(-sx * sinyaw + sy * cosyaw, -x * sinyaw + y * cosyaw)
-        vz_sp = self.pid_z.update(sz, z) if mode_abs[2] else svz
+        elif not velocity_body:
+            vy_sp = gvy * cosyaw - gvx * sinyaw
+        else:
+            vy_sp = gvy
+        if mode_abs[2]:
+            vz_sp = self.pid_z.update(sz, z)
         # The setpoint is const in this version: the velocity setpoint is a local; report it
-        # in the world frame for telemetry.
+        # in the world frame too, for telemetry.
+        self.velocity_desired = (vx_sp, vy_sp, vz_sp)
         self.velocity_setpoint = (vx_sp * cosyaw - vy_sp * sinyaw,
                                   vx_sp * sinyaw + vy_sp * cosyaw, vz_sp)
         vx, vy, vz = velocity
         pitch = -self.pid_vx.update(vx_sp, vx * cosyaw + vy * sinyaw)
         roll = -self.pid_vy.update(vy_sp, -vx * sinyaw + vy * cosyaw)
         lim = self.roll_limit
-        if roll < -lim:
-            roll = -lim
-        elif roll > lim:
-            roll = lim
+        roll = constrain(roll, -lim, lim)
         lim = self.pitch_limit
-        if pitch < -lim:
-            pitch = -lim
-        elif pitch > lim:
-            pitch = lim
-        thrust = self._thrust(vz_sp, vz)
-        if thrust < 0.0:
-            thrust = 0.0
-        elif thrust > UINT16_MAX:
-            thrust = float(UINT16_MAX)
+        pitch = constrain(pitch, -lim, lim)
+        thrust = constrain(self._thrust(vz_sp, vz), ZERO, _UINT16_MAX_F)
         return roll, pitch, thrust
 
 
