@@ -339,8 +339,8 @@ def _bits(a: np.ndarray) -> np.ndarray:
 
 @pytest.mark.parametrize("scenario", RECORDER.SCENARIOS, ids=[s[0] for s in RECORDER.SCENARIOS])
 def test_outputs_equal_recorded_outputs_bit_for_bit(scenario: tuple[Any, ...]) -> None:
-    """Every telemetry value after every tick equals the one recorded from the controller of
-    commit 9ce23fe (test/data/record_firmware_reference.py): rewriting the stages must keep
+    """Every telemetry value after every tick equals the one recorded from the float32
+    controller (test/data/record_firmware_reference.py): rewriting the stages must keep
     the same floating-point operations in the same order. Both variants, gyro filter on and
     off, non-default gains on every stage, gaps without setpoint, yaw across ±180°,
     saturation, NaN/inf inputs."""

@@ -8,27 +8,31 @@ arithmetic, its nine C-library calls and its 12 normals cost. :mod:`.compiled` d
 module (threads, the recorded flight, summaries).
 
 **Exactness.** Each function here is the reference core's function of the same name written
-out again operation by operation, in the same order and association, on float64:
+out again operation by operation, in the same order and association: the plant, noise and
+estimate on float64, the firmware on float32 as the firmware computes (firmware/cfloat.py):
 ``SensorNoise.sample`` (numpy's PCG64 and ziggurat, below), ``Sensors.measure``
 (``quat_to_euler``, ``euler_to_quat``, ``rotate_inverse``), ``OnboardController.step``,
 ``FirmwareController.step`` (gyro low-pass, ``AttitudeController`` with its attitude and
-rate PIDs), ``PositionController20xx.update`` with ``Pid20xx.update`` and ``Lpf2p.apply``, the
-integer mixers of ``power_distribution``, ``MotorModel.update``,
+rate PIDs), ``PositionController20xx.update`` with ``Pid20xx.update`` and ``Lpf2p.apply``,
+``mix_legacy`` with the variant's saturation, ``MotorModel.update``,
 ``RigidBody.step_euler``/``step_rk4`` (``rigid_body.drag_acceleration`` is the reference
 function itself, compiled), ``Plant.step`` (ground contact, crash check) and
 ``Commander.update``; a plant tick runs ``sim/timing``'s firmware ticks in turn. That gives
 the core's bits because
 
-* IEEE 754 rounds +, −, ×, ÷ and sqrt identically here and in CPython floats, and nothing
-  is compiled with ``fastmath``: LLVM may then neither reassociate nor contract ``a·b + c``
-  into an FMA (numba emits no ``fmuladd``; the target's default fusion mode fuses only
-  those; the generated code has no FMA instruction);
+* IEEE 754 rounds +, −, ×, ÷ and sqrt identically here, in CPython floats and in NumPy's
+  float32 scalars, and nothing is compiled with ``fastmath``: LLVM may then neither
+  reassociate nor contract ``a·b + c`` into an FMA (numba emits no ``fmuladd``; the target's
+  default fusion mode fuses only those). ``test_kernel_float32.py`` reads the generated code:
+  no FMA instruction, and the firmware stages in single precision throughout (every
+  constant they meet is a float32 one: a float64 literal would widen the expression);
 * ``math.atan2/asin/sin/cos`` compile to calls of the C library CPython's :mod:`math`
   calls (``sqrt`` to the exact instruction). LLVM merges a sin and a cos of one argument
   into a ``sincos`` call, which in glibc gives ``sin``'s and ``cos``'s bits. Checked at
-  run time, not assumed (:func:`~.compiled.kernel_trig_is_exact`);
+  run time, not assumed (:func:`~.compiled.kernel_trig_is_exact`). The firmware's
+  ``sinf``/``cosf`` are those double functions of the float32 argument, rounded to float32;
 * integer steps are the core's: ``int(v)`` truncations (int16 saturation, the mixer's
-  ``int(thrust)``), mixing on int64 as the core mixes on Python ints; the only ``x ** 2``
+  float32 → int32), saturation on int64 as the core's on Python ints; the only ``x ** 2``
   of the core (``MotorModel.thrust``, recorded rotor thrust) is the C library's ``pow``
   with a run-time exponent (a literal 2.0 LLVM would turn into x·x, which differs);
 * nothing is skipped: terms with a zero gain are computed (so signed zeros match), and the
@@ -39,7 +43,8 @@ the core's bits because
   and takes arrays reference-counts them (an atomic call each) on every call.
 
 The constants are the core objects' own (their public read-outs, in :mod:`.compiled`),
-never re-derived, except ``180/π`` and ``π/180``, which the core writes as those literals.
+never re-derived, except ``180/π`` (sim/onboard.py writes it as that literal) and the
+firmware's float32 literals (``180.0f``, ``(float)M_PI``, …).
 
 **Noise.** Each flight's normals are numpy's ``Generator(PCG64(seed)).standard_normal``
 stream. With ``inline_noise`` the kernel computes it itself: the 128-bit LCG step (LLVM
@@ -54,7 +59,8 @@ ln at ``f·LANES + ln``; see the comment at :data:`LANES`), so that the loops re
 consecutive lanes of a field at offsets known at compile time: LLVM turns the arithmetic
 stages (estimator, PIDs, filters, mixer, motors, integrator, crash checks) into SIMD
 instructions. IEEE 754 rounds vector +, −, ×, ÷ and sqrt as the scalar ones and nothing is
-reassociated or fused, so each lane keeps the core's bits. The C-library calls, the
+reassociated or fused, so each lane keeps the core's bits. The firmware's float32 fields
+are float32 values held in the float64 block (exact both ways). The C-library calls, the
 commander, the normals and the rare branches stay scalar loops over the live lanes. The
 vector stages run up to the last live lane (rounded up to 4), and a finished flight's lane
 is parked (a drone at rest with zero gains) until the block ends.
@@ -361,7 +367,7 @@ def pcg_rows(seeds: list[int]) -> np.ndarray:
 # instruction). IEEE 754 vector +, −, ×, ÷ and sqrt round as the scalar ones, and without
 # fastmath LLVM neither reassociates nor fuses, so a lane's bits are those of the scalar
 # code. C-library calls, the commander and the rare branches (thrust-zero resets, ground
-# contact, the mixer's float path) stay in scalar loops over the live lanes. ``B`` holds the
+# contact) stay in scalar loops over the live lanes. ``B`` holds the
 # mirror of ``S`` (fields 0 … N_FLOAT−1), then the lane's gains and limits, this tick's
 # estimate in firmware units, its normals and temporaries; ``BI`` the mirror of ``IS``, then
 # the idle thrust, the motor commands and temporaries.

@@ -9,16 +9,19 @@ One module per firmware stage, named after the firmware files they emulate:
 * :mod:`.power_distribution` — X mixing and motor saturation (§8);
 * :mod:`.controller` — :class:`FirmwareController`, the tick-gated ``controllerPid`` (§1, §6)
   with the sensor driver's 80 Hz gyro low-pass in front;
-* :mod:`.params` — the parameter tree and its defaults per variant (§4).
+* :mod:`.params` — the parameter tree and its defaults per variant (§4);
+* :mod:`.cfloat` — C ``float`` arithmetic: float32 values, ``constrain``, ``sinf``/``cosf``/
+  ``tanf``, the float → integer conversions.
 
 Two firmware tags are emulated, :data:`VARIANTS`: ``"2021.06"`` (the seed-era firmware) and
 ``"2026.08"`` (current). Units are the firmware's own (firmware.md §9): m, m/s, degrees with
 the legacy pitch sign (+ = nose up), deg/s, PWM counts. No ROS and no numpy here.
 
-Known, deliberate difference from the compiled firmware: arithmetic is in Python's double
-precision, the firmware's in float32. Results agree to float32 rounding (~1e-7 relative);
-a truncation to int16/int32 can differ by one count only when a value lies within that
-rounding of an integer.
+Arithmetic is the firmware's: IEEE float32, each operation rounded, in the C's order of
+evaluation, with float32 constants and C's casts (:mod:`.cfloat`). Replayed through the
+real firmware's recorded inputs, every motor PWM of every tick equals the firmware's
+(``spec/vectors``, ``libm='f64round'``: ``sinf``/``cosf``/``tanf`` are the double results
+rounded to float32, which is where libm implementations differ in the last bit).
 """
 
 from .controller import FirmwareController

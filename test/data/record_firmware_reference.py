@@ -2,9 +2,9 @@
 
 The fixture pins the emulated firmware's numbers: ``test/test_firmware_controller.py`` replays
 the stored inputs and requires every output to equal the stored one bit for bit. It was
-recorded from the controller of commit 9ce23fe (before the firmware stages were
-reorganised), so it proves that any rewrite keeps the same floating-point operations.
-Re-record only when the emulated behaviour changes on purpose:
+recorded from the float32 controller (issue 13, which changed every bit on purpose), so it
+proves that a rewrite keeps the same float32 operations. Re-record only when the emulated
+behaviour changes on purpose:
 
     PYTHONPATH=. python test/data/record_firmware_reference.py
 """
