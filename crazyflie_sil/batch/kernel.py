@@ -613,7 +613,7 @@ def _saturate_int16(v: np.float32) -> int:
     if v < -_F_INT16_MAX:
         return -_INT16_MAX
     if v == v:
-        return int(v)
+        return np.int64(np.int32(v))  # via int32: a packed conversion (AVX2 has no f32→i64)
     return 0
 
 
@@ -759,7 +759,7 @@ def _to_int32(v: np.float32) -> int:
         return _INT32_MAX
     if v <= _F_INT32_MIN:
         return _INT32_MIN
-    return int(v)
+    return np.int64(np.int32(v))  # in range: via int32, a packed conversion
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
