@@ -7,6 +7,7 @@ message names the field), 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime as _dt
 import json
 import sys
@@ -78,11 +79,24 @@ def cmd_fly(args: argparse.Namespace) -> int:
 
         result = run_fast(cfg, plan, bag, record=not args.no_record, engine=args.engine)
     else:
+        from crazyflie_sil.domains import check_domain, claim_domain
         from crazyflie_sil.launch import run_graph
 
-        result = run_graph(cfg, plan, bag, mode="inprocess" if args.inprocess else "multiprocess",
-                           real_time_factor=args.real_time_factor, executor=args.executor,
-                           dds=args.dds, timeout_s=args.timeout)
+        with contextlib.ExitStack() as stack:
+            if args.domain is not None:
+                try:
+                    domain = check_domain(args.domain)
+                except ValueError as exc:
+                    raise ConfigError("--domain", str(exc).split(": ", 1)[1]) from exc
+                print(f"node graph on ROS domain {domain} (--domain)")
+            else:
+                domain = stack.enter_context(claim_domain())
+                print(f"node graph on ROS domain {domain}, this run's own "
+                      f"(attach your nodes with ROS_DOMAIN_ID={domain})")
+            result = run_graph(cfg, plan, bag,
+                               mode="inprocess" if args.inprocess else "multiprocess",
+                               real_time_factor=args.real_time_factor, executor=args.executor,
+                               dds=args.dds, timeout_s=args.timeout, domain_id=domain)
     _print_summary(result)
     if bag is not None:
         (run_dir / "summary.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
@@ -136,6 +150,10 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--dds", choices=("local", "system"), default="local",
                      help="local (default): the shipped Fast DDS profile, loopback and shared "
                      "memory only; system: leave the DDS environment to the user")
+    fly.add_argument("--domain", type=int, default=None, metavar="ID",
+                     help="ROS domain of the node graph (default: a free one of its own, so "
+                     "that runs on one machine never see each other; give an id to join a "
+                     "graph on purpose)")
     fly.add_argument("--timeout", type=float, default=10.0, metavar="S",
                      help="wall-clock seconds without an expected message before the run ends "
                      "naming the missing topic (default 10)")

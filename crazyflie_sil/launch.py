@@ -19,10 +19,13 @@ DDS: ``dds="local"`` (default) points every process at the shipped Fast DDS prof
 ``FASTDDS_DEFAULT_PROFILES_FILE`` (in process: set in this process's environment, which
 Fast DDS reads when the process creates its first participant); ``dds="system"`` leaves the
 environment alone.
-``ROS_DOMAIN_ID`` is inherited unless ``domain_id`` is given. SIGINT/SIGTERM to the launcher
-stop every node and the recorder closes the bag.
+Isolation: without ``domain_id`` a run claims a ROS domain of its own for as long as it
+flies (:func:`crazyflie_sil.domains.claim_domain`), so two runs on one machine never see
+each other; ``domain_id`` joins the given one (the user's choice, e.g. to attach their own
+nodes). SIGINT/SIGTERM to the launcher stop every node and the recorder closes the bag.
 """
 
+import contextlib
 import json
 import math
 import os
@@ -39,6 +42,7 @@ from typing import Any
 import yaml
 
 from crazyflie_sil.config import RunConfig
+from crazyflie_sil.domains import check_domain, claim_domain
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.flight.plan import FlightPlan
 from crazyflie_sil.flight.status import Status, run_status
@@ -120,8 +124,29 @@ def run_graph(cfg: RunConfig, plan: FlightPlan, out: Path | None, mode: str = "m
     ``interrupted`` after SIGINT/SIGTERM. Raises :class:`ConfigError` for a bad argument and
     :class:`GraphError` when a node process fails to start. ``on_started`` (multiprocess)
     is called with the node processes by name once they are started (tests, tools).
+    ``domain_id``: None claims a free ROS domain for the run (``extra["domain_id"]`` says
+    which), an id joins that domain.
     """
     ns = _check_args(mode, executor, dds, real_time_factor, timeout_s, namespace)
+    if domain_id is not None:
+        try:
+            domain_id = check_domain(domain_id, "domain_id")
+        except ValueError as exc:
+            raise ConfigError("domain_id", str(exc).split(": ", 1)[1]) from exc
+    with contextlib.ExitStack() as stack:
+        if domain_id is None:
+            domain_id = stack.enter_context(claim_domain())
+        result = _run_graph(cfg, plan, out, mode, real_time_factor, executor, ns, dds,
+                            timeout_s, domain_id, log_dir, startup_timeout_s, on_started)
+    result.extra["domain_id"] = domain_id
+    return result
+
+
+def _run_graph(cfg: RunConfig, plan: FlightPlan, out: Path | None, mode: str,
+               real_time_factor: float, executor: str, ns: str, dds: str, timeout_s: float,
+               domain_id: int, log_dir: Path | None, startup_timeout_s: float,
+               on_started: Callable[[dict[str, subprocess.Popen]], None] | None
+               ) -> RunResult:
     out = Path(out) if out is not None else None
     if out is not None and out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ConfigError("out", f"{out} exists and is not an empty directory")

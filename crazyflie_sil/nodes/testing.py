@@ -22,41 +22,13 @@ from rclpy.context import Context
 from rclpy.executors import Executor
 from rclpy.signals import SignalHandlerOptions
 
-_LOCK_DIR = Path(os.environ.get("TMPDIR", "/tmp")) / "crazyflie_sil_domains"
-DOMAIN_RANGE = range(10, 100)
-"""Domain ids handed out to tests (the suite-wide conftest uses 100–199 for its own)."""
+from crazyflie_sil.domains import DOMAIN_POOL, claim_domain
 
-
-_calls = 0
-
-
-@contextlib.contextmanager
-def private_domain(start: int | None = None) -> Iterator[int]:
-    """A ROS domain id no other test (of this or a concurrent run) holds, while the block runs.
-
-    A lock file per id makes concurrent test runs on one machine skip each other's domains:
-    two runs in one domain would see each other's plants and topics.
-    """
-    global _calls
-    _LOCK_DIR.mkdir(parents=True, exist_ok=True)
-    n = len(DOMAIN_RANGE)
-    _calls += 1  # consecutive tests of one run get different ids (late DDS traffic)
-    first = (os.getpid() * 7 + _calls if start is None else start) % n
-    for i in range(n):
-        domain = DOMAIN_RANGE[(first + i) % n]
-        f = open(_LOCK_DIR / f"{domain}.lock", "w")  # noqa: SIM115 - held while yielding
-        try:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            f.close()
-            continue
-        try:
-            yield domain
-        finally:
-            fcntl.flock(f, fcntl.LOCK_UN)
-            f.close()
-        return
-    raise RuntimeError("no free ROS domain id for the test")
+DOMAIN_RANGE = DOMAIN_POOL
+"""Domain ids handed out to tests and runs (:mod:`crazyflie_sil.domains`; the suite-wide
+conftest uses 100–199 for its own)."""
+private_domain = claim_domain
+"""A domain id no other test or run holds, while the block runs (:func:`claim_domain`)."""
 
 
 @contextlib.contextmanager
