@@ -1,7 +1,8 @@
 """``crazyflie-sil``: fly a plan (fast path or node graph), and the tools around a run.
 
 Exit codes: 0 the flight completed, 1 it ended crashed or timed out, 2 bad input (the
-message names the field), 130 interrupted.
+message names the field), 130 interrupted (SIGINT, Ctrl-C), 143 terminated (SIGTERM); an
+interrupted flight's bag is closed and its ``summary.json`` written.
 """
 
 from __future__ import annotations
@@ -75,9 +76,20 @@ def cmd_fly(args: argparse.Namespace) -> int:
     if bag is not None:
         run_dir.mkdir(parents=True, exist_ok=True)
     if args.fast:
+        from crazyflie_sil.interrupts import Interrupted, catch_interrupts
         from crazyflie_sil.sim.fast import run_fast
 
-        result = run_fast(cfg, plan, bag, record=not args.no_record, engine=args.engine)
+        with catch_interrupts(exiting=True):  # a signal closes the bag; later ones wait
+            try:
+                result = run_fast(cfg, plan, bag, record=not args.no_record,
+                                  engine=args.engine)
+            except Interrupted as exc:
+                if exc.result is None:  # before the flight began: nothing to summarise
+                    print(f"crazyflie-sil: interrupted ({exc.signame}) before the flight",
+                          file=sys.stderr)
+                    return exc.exit_code
+                result = exc.result
+            return _finish(args, run_dir, bag, result)
     else:
         from crazyflie_sil.domains import check_domain, claim_domain
         from crazyflie_sil.launch import run_graph
@@ -97,15 +109,25 @@ def cmd_fly(args: argparse.Namespace) -> int:
                                mode="inprocess" if args.inprocess else "multiprocess",
                                real_time_factor=args.real_time_factor, executor=args.executor,
                                dds=args.dds, timeout_s=args.timeout, domain_id=domain)
+    return _finish(args, run_dir, bag, result)
+
+
+def _finish(args: argparse.Namespace, run_dir: Path, bag: Path | None, result) -> int:
+    """Print the summary, write ``summary.json`` and the report; the exit code (CLI doc)."""
+    from crazyflie_sil.interrupts import exit_code_for
+
     _print_summary(result)
+    interrupted = result.status == Status.INTERRUPTED
     if bag is not None:
         (run_dir / "summary.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
-        if not args.no_report:
+        if not args.no_report and not interrupted:
             from crazyflie_sil.analysis.report import make_report
 
             metrics = make_report(bag, None, run_dir / "report")
             print(f"report: {run_dir / 'report'} ({len(metrics['figures'])} figures, "
                   f"summary.json; `crazyflie-sil report {bag}` to redo it)")
+    if interrupted:
+        return exit_code_for(result.reason)
     return 0 if result.status == Status.COMPLETE else 1
 
 
@@ -188,9 +210,11 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"crazyflie-sil: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        from crazyflie_sil.interrupts import Interrupted
+
         print("crazyflie-sil: interrupted", file=sys.stderr)
-        return 130
+        return exc.exit_code if isinstance(exc, Interrupted) else 130
 
 
 if __name__ == "__main__":

@@ -31,6 +31,7 @@ from crazyflie_sil.flight.commander import COMPLETE, Commander
 from crazyflie_sil.flight.commander import status_text as flight_status_text
 from crazyflie_sil.flight.plan import FlightPlan
 from crazyflie_sil.flight.status import Status, end_of_flight, last_tick
+from crazyflie_sil.interrupts import Interrupted, check
 from crazyflie_sil.model import Plant
 from crazyflie_sil.model.frames import rotate_inverse
 from crazyflie_sil.sensing.estimator import Sensors
@@ -100,8 +101,16 @@ def _run_kernel(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> RunRes
     from crazyflie_sil.batch import kernel as K
     from crazyflie_sil.batch.compiled import CompiledEngine, telemetry_records
 
-    eng = CompiledEngine(cfg, plan, [{}], [cfg.seed], threads=1)
     tm = timing(cfg.vehicle.dt)
+    wall0 = time.perf_counter()
+    try:
+        eng = CompiledEngine(cfg, plan, [{}], [cfg.seed], threads=1)
+    except KeyboardInterrupt as exc:  # while the kernel loads: nothing flown yet
+        _interrupted(exc, RunResult(status=Status.INTERRUPTED.value, flight_time=None,
+                                    waypoints=[], ticks=0, sim_time=0.0,
+                                    wall_time=time.perf_counter() - wall0,
+                                    reason=_interrupt_reason(exc)), log, 0)
+        raise
     last = [K.WAITING, 0, 0]  # status, waypoint index, tick of the last row recorded
 
     n_wp = len(plan.waypoints)
@@ -111,6 +120,7 @@ def _run_kernel(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> RunRes
 
     def sink(T: np.ndarray) -> None:
         assert log is not None
+        check()  # between two kernel calls: a safe point for a signal to stop the run
         if not len(T):
             return
         rec = telemetry_records(T)
@@ -131,8 +141,15 @@ def _run_kernel(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> RunRes
     wall0 = time.perf_counter()
     try:  # unrecorded: the whole flight in one kernel call, as the batch flies it
         summary = eng.fly_recorded(FLUSH_TICKS, sink) if log is not None else eng.run()[0]
+    except KeyboardInterrupt as exc:  # Ctrl-C / SIGTERM between two kernel calls
+        k = last[2]
+        _interrupted(exc, RunResult(status=Status.INTERRUPTED.value, flight_time=None,
+                                    waypoints=[], ticks=k + 1, sim_time=k * tm.dt,
+                                    wall_time=time.perf_counter() - wall0,
+                                    reason=_interrupt_reason(exc)), log, k)
+        raise
     except BaseException:
-        if log is not None:  # e.g. Ctrl-C between two kernel calls: the bag is closed
+        if log is not None:  # the bag is closed, whatever went wrong
             log.close(last[2], {"status": "aborted"})
         raise
     wall = time.perf_counter() - wall0
@@ -166,8 +183,10 @@ def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None,
     measure, control, integrate = sensors.measure, onboard.step, plant.step  # hot loop
     is_position_tick = tm.is_position_tick
     timeout_s = plan.timeout
+    interrupted: KeyboardInterrupt | None = None
     try:
         while True:
+            check()  # a signal stops the run here, between two ticks
             pos, quat, omega = plant.position, plant.quaternion, plant.omega
             position_tick = is_position_tick(k)
             if probe is not None:
@@ -208,12 +227,35 @@ def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None,
                 break
         if log is not None and commander.status != COMPLETE:
             log.status(k, commander.status_text(k * dt))
+    except KeyboardInterrupt as exc:  # Ctrl-C / SIGTERM: closed below, then re-raised
+        interrupted = exc
+        raise
     finally:
         wall = time.perf_counter() - wall0
         summary = commander.summary()
-        result = RunResult(status=summary["status"] if commander.done else Status.ABORTED.value,
-                           flight_time=summary["flight_time"], waypoints=summary["waypoints"],
-                           ticks=k + 1, sim_time=k * dt, wall_time=wall, reason=reason)
-        if log is not None:
+        status = (summary["status"] if commander.done else
+                  Status.INTERRUPTED.value if interrupted is not None else Status.ABORTED.value)
+        if interrupted is not None:
+            reason = _interrupt_reason(interrupted)
+        result = RunResult(status=status, flight_time=summary["flight_time"],
+                           waypoints=summary["waypoints"], ticks=k + 1, sim_time=k * dt,
+                           wall_time=wall, reason=reason)
+        if interrupted is not None:
+            _interrupted(interrupted, result, log, k)
+        elif log is not None:
             result.bag = log.close(k, result.to_dict())
     return result
+
+
+def _interrupt_reason(exc: KeyboardInterrupt) -> str:
+    return f"{exc.signame} received" if isinstance(exc, Interrupted) else "SIGINT received"
+
+
+def _interrupted(exc: KeyboardInterrupt, result: RunResult, log: TickLog | None,
+                 k: int) -> None:
+    """A run stopped by a signal: its bag closed with the ``interrupted`` result, which the
+    exception carries on to the caller (:mod:`crazyflie_sil.interrupts`)."""
+    if log is not None and not log.closed:  # the run record's end says "interrupted"
+        result.bag = log.close(k, result.to_dict())
+    if isinstance(exc, Interrupted):
+        exc.result = result
