@@ -53,7 +53,9 @@ def destroy_nodes(context: Context) -> None:
     from rclpy.node import Node
 
     for obj in gc.get_objects():
-        if isinstance(obj, Node) and obj.context is context:
+        # type(), not isinstance(): isinstance reads __class__, which a weakref.proxy to a
+        # dead object (numba leaves some after compiling) answers with ReferenceError
+        if issubclass(type(obj), Node) and obj.context is context:
             try:
                 obj.destroy_node()
             except Exception:  # noqa: BLE001 - already destroyed
