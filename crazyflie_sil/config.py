@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +24,12 @@ from crazyflie_sil.sensing.noise import NoiseParams
 from crazyflie_sil.sim.timing import timing
 
 PROFILES = ("lab4", "sysid")
+NODE_PARAMETERS = ("profile", "firmware_variant", "gyro_lpf_hz", "seed", "plan", "plan_gains",
+                   "record", "with_commander", "timeout_s", "real_time_factor",
+                   "startup_timeout_s", "out", "flush_period_s", "quiet_s", "resend_period_s",
+                   "settle_s", "use_sim_time")
+"""The names without a group that some node of the graph declares (one params file serves
+all five nodes, so a node accepts the others' names too)."""
 
 
 def _vehicle_params_cls() -> type:
@@ -55,6 +62,40 @@ class RunConfig:
             "sensing": dataclasses.asdict(self.sensing),
             "firmware_params": dict(self.firmware_params),
         }
+
+
+@functools.cache
+def known_parameter_names() -> frozenset[str]:
+    """Every parameter name of a run: the vehicle's, the noise's, the firmware's of every
+    variant, and :data:`NODE_PARAMETERS` — what a profile may hold and a node may be given."""
+    from crazyflie_sil.firmware import VARIANTS, default_params
+
+    names = set(NODE_PARAMETERS)
+    names.update(f"vehicle.{f.name}" for f in dataclasses.fields(_vehicle_params_cls()))
+    names.update(f"sensing.{f.name}" for f in dataclasses.fields(NoiseParams))
+    for variant in VARIANTS:
+        names.update(default_params(variant))
+    return frozenset(names)
+
+
+def unknown_name_error(name: str, known: frozenset[str] | set[str]) -> ConfigError:
+    """The error for a parameter name no part of a run knows, with a did-you-mean."""
+    close = difflib.get_close_matches(name, sorted(known), n=1)
+    return ConfigError(name, "unknown parameter" + (f" (did you mean {close[0]}?)"
+                                                    if close else ""))
+
+
+def flatten(params: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested params-file mappings as ROS flattens them: ``{vehicle: {mass: …}}`` →
+    ``{"vehicle.mass": …}``."""
+    out: dict[str, Any] = {}
+    for key, value in params.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(flatten(value, f"{name}."))
+        else:
+            out[name] = value
+    return out
 
 
 def read_params_file(path: Path) -> dict[str, Any]:
@@ -150,6 +191,11 @@ def load_config(profile: str = "lab4", firmware_variant: str | None = None, seed
         raise ConfigError("profile", f"unknown profile {profile!r} (known: {', '.join(PROFILES)}, "
                           f"or a params file path; profiles live in {config_dir() / 'profiles'})")
     params = read_params_file(path)
+    known = known_parameter_names()
+    flat = flatten(params)
+    for name in flat:  # a typo'd section or name would otherwise fly the defaults
+        if name not in known:
+            raise unknown_name_error(name, known)
     overrides = dict(overrides or {})
     vehicle_over = {k.split(".", 1)[1]: overrides.pop(k) for k in list(overrides)
                     if k.startswith("vehicle.")}
@@ -168,7 +214,10 @@ def load_config(profile: str = "lab4", firmware_variant: str | None = None, seed
     if variant not in VARIANTS:
         raise ConfigError("firmware_variant", f"unknown variant {variant!r} "
                           f"(known: {', '.join(VARIANTS)})")
-    fw = dict(plan_gains or {})
+    # firmware parameters in the profile (ROS gives them to the nodes too), then the plan's
+    fw = {k: v for k, v in flat.items() if "." in k and not k.startswith(("vehicle.",
+                                                                          "sensing."))}
+    fw.update(plan_gains or {})
     fw.update(overrides)
     try:
         fw = dict(validate_params(variant, fw))

@@ -205,8 +205,11 @@ def _run_inprocess(cfg: RunConfig, out: Path | None, params_file: Path, ns: str,
     ex = None
     wall0 = time.perf_counter()
     try:
+        from crazyflie_sil.nodes.params import check_parameter_names
+
         for cls, more in classes:
             nodes.append(cls(cli_args=args + more, **common))
+            check_parameter_names(nodes[-1])
         plant = nodes[-1]
         assert isinstance(plant, PlantNode)
         for n in nodes[:-1]:

@@ -65,3 +65,27 @@ def test_malformed_override_and_profile_file(tmp_path):
     bad.write_text("vehicle: {mass: 1}\n")
     with pytest.raises(ConfigError, match="ros__parameters"):
         load_config(str(bad))
+
+
+def test_a_mistyped_profile_section_or_name_is_refused(tmp_path) -> None:
+    """A section spelled ``sensng:`` flew with the default noise; now it names itself."""
+    for body, field, hint in (("sensng:\n      position_std: 0.0", "sensng.position_std",
+                               "sensing.position_std"),
+                              ("vehicle:\n      mas: 0.03", "vehicle.mas", "vehicle.mass"),
+                              ("posCtlPid:\n      xKpp: 2.0", "posCtlPid.xKpp",
+                               "posCtlPid.xKp")):
+        path = tmp_path / "p.yaml"
+        path.write_text(f"/**:\n  ros__parameters:\n    {body}\n")
+        with pytest.raises(ConfigError, match=f"did you mean {hint}") as info:
+            load_config(str(path))
+        assert info.value.field == field
+
+
+def test_firmware_parameters_in_a_profile_apply_in_every_mode(tmp_path) -> None:
+    """ROS hands a profile's posCtlPid.* to the nodes; the fast path takes them too."""
+    path = tmp_path / "p.yaml"
+    path.write_text(profile_path("lab4").read_text()
+                    + "    posCtlPid:\n      xKp: 2.5\n")
+    assert load_config(str(path)).firmware_params["posCtlPid.xKp"] == 2.5
+    assert load_config(str(path), overrides={"posCtlPid.xKp": 3.0}).firmware_params[
+        "posCtlPid.xKp"] == 3.0

@@ -137,3 +137,37 @@ def test_launcher_params_reproduce_the_run_config(context, tmp_path: Path):
 def test_recorder_needs_an_output(context):
     with pytest.raises(ConfigError, match="out"):
         _node(RecorderNode, context)
+
+
+@pytest.mark.parametrize(("cls", "args", "hint"), [
+    (ControllerNode, ["-p", "posCtlPid.xKpp:=2.0"], "posCtlPid.xKp"),
+    (SensorsNode, ["-p", "sensing.position_sd:=0.0"], "sensing.position_std"),
+    (PlantNode, ["-p", "vehicel.mass:=0.03"], "vehicle.mass"),
+])
+def test_a_mistyped_parameter_name_is_refused_with_a_hint(context, cls, args, hint):
+    """ROS ignores an override nobody declares: the node would fly the default gain."""
+    from crazyflie_sil.nodes.params import check_parameter_names
+
+    node = _node(cls, context, *args)
+    try:
+        with pytest.raises(ConfigError, match=f"did you mean {hint}") as info:
+            check_parameter_names(node)
+        assert info.value.field == args[1].split(":=")[0]
+    finally:
+        node.destroy_node()
+
+
+def test_every_name_of_the_launchers_params_file_is_known(context, tmp_path: Path):
+    """The params file every node gets holds the other nodes' names too: all accepted."""
+    from crazyflie_sil.launch import write_run_files
+    from crazyflie_sil.nodes.params import check_parameter_names
+
+    plan = load_plan("A")
+    params = write_run_files(load_config("sysid", None, 0, None, plan.gains), plan, tmp_path,
+                             {"record": True})
+    for cls in (PlantNode, SensorsNode, ControllerNode, CommanderNode):
+        node = _node(cls, context, "--params-file", str(params))
+        try:
+            check_parameter_names(node)
+        finally:
+            node.destroy_node()

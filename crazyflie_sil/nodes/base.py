@@ -494,6 +494,8 @@ def main_for(node_cls: type[SimNode], argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--executor", choices=("events", "single"), default="events",
                         help="rclpy executor (default: events)")
     opts = parser.parse_args(remove_ros_args(args)[1:])
+    from crazyflie_sil.nodes.params import check_parameter_names
+
     context = Context()
     rclpy.init(args=args, context=context, signal_handler_options=SignalHandlerOptions.NO)
     signals = Signals().__enter__()
@@ -502,6 +504,7 @@ def main_for(node_cls: type[SimNode], argv: Sequence[str] | None = None) -> int:
     try:
         try:
             node = node_cls(context=context)
+            check_parameter_names(node)
         except ConfigError as exc:
             print(f"{node_cls.NODE_NAME}: bad parameter: {exc}", file=sys.stderr)
             return 2

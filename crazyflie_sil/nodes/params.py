@@ -23,7 +23,12 @@ from rclpy.exceptions import (
 )
 from rclpy.node import Node
 
-from crazyflie_sil.config import RunConfig, read_params_file
+from crazyflie_sil.config import (
+    RunConfig,
+    known_parameter_names,
+    read_params_file,
+    unknown_name_error,
+)
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.firmware import VARIANTS, default_params, validate_params
 from crazyflie_sil.flight.plan import FlightPlan, load_plan
@@ -59,6 +64,16 @@ def lab4_defaults() -> dict[str, Any]:
 
     walk("", read_params_file(profile_path("lab4")))
     return flat
+
+
+def check_parameter_names(node: Node) -> None:
+    """Refuse a parameter given to ``node`` (params file or ``-p``) that no node knows, with
+    a did-you-mean: ROS would ignore it silently, and a mistyped gain would fly the default.
+    (``qos_overrides.*`` are rclpy's own.)"""
+    known = known_parameter_names()
+    for name in sorted(getattr(node, "_parameter_overrides", {})):
+        if name not in known and not name.startswith("qos_overrides."):
+            raise unknown_name_error(name, known)
 
 
 def declare(node: Node, name: str, default: Any, description: str, *,
