@@ -62,7 +62,14 @@ def _print_summary(result, out=None) -> None:
 def cmd_fly(args: argparse.Namespace) -> int:
     from crazyflie_sil.config import load_config, parse_overrides
     from crazyflie_sil.flight.plan import load_plan
+    from crazyflie_sil.launch import check_args
 
+    try:  # the graph's arguments, checked in every mode (--fast refuses what it refuses)
+        check_args("inprocess" if args.inprocess else "multiprocess", args.executor, args.dds,
+                   args.real_time_factor, args.timeout, "cf1")
+    except ConfigError as exc:
+        raise ConfigError("--" + exc.field.replace("_s", "").replace("_", "-"),
+                          exc.problem) from exc
     overrides = parse_overrides(args.overrides)
     # the plan's bounds check needs the vehicle's crash box: load the profile first
     base = load_config(args.profile, args.firmware, args.seed,

@@ -12,6 +12,8 @@ class ConfigError(ValueError):
     """
 
     def __init__(self, field: str, problem: str, source: str | None = None) -> None:
+        if problem.startswith(f"{field}: "):  # a wrapped error that named the field already
+            problem = problem[len(field) + 2:]
         self.field = field
         self.problem = problem
         self.source = source

@@ -63,8 +63,10 @@ class GraphError(RuntimeError):
     """The graph could not run (a node failed to start); the message says which and why."""
 
 
-def _check_args(mode: str, executor: str, dds: str, real_time_factor: float,
-                timeout_s: float, namespace: str) -> str:
+def check_args(mode: str, executor: str, dds: str, real_time_factor: float,
+               timeout_s: float, namespace: str) -> str:
+    """The run arguments' one validation (``fly`` checks them in every mode, so that
+    ``--fast`` refuses what the graph refuses); returns the namespace, stripped."""
     if mode not in MODES:
         raise ConfigError("mode", f"must be one of {', '.join(MODES)}, got {mode!r}")
     if executor not in EXECUTORS:
@@ -74,7 +76,7 @@ def _check_args(mode: str, executor: str, dds: str, real_time_factor: float,
     if not (real_time_factor >= 0.0 and math.isfinite(real_time_factor)):
         raise ConfigError("real_time_factor", f"must be >= 0 (0 = as fast as possible), "
                           f"got {real_time_factor!r}")
-    if not timeout_s > 0.0:
+    if not (timeout_s > 0.0 and math.isfinite(timeout_s)):
         raise ConfigError("timeout_s", f"must be > 0, got {timeout_s!r}")
     ns = namespace.strip("/")
     if not ns or not all(part.replace("_", "a").isalnum() and not part[0].isdigit()
@@ -127,7 +129,7 @@ def run_graph(cfg: RunConfig, plan: FlightPlan, out: Path | None, mode: str = "m
     ``domain_id``: None claims a free ROS domain for the run (``extra["domain_id"]`` says
     which), an id joins that domain.
     """
-    ns = _check_args(mode, executor, dds, real_time_factor, timeout_s, namespace)
+    ns = check_args(mode, executor, dds, real_time_factor, timeout_s, namespace)
     if domain_id is not None:
         try:
             domain_id = check_domain(domain_id, "domain_id")

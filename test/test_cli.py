@@ -44,6 +44,12 @@ def test_fly_fast_plan_b_prints_summary_and_writes_bag(tmp_path, capsys):
         (lambda t: ["--set", "posCtlPid.xKpp=2.0"], "posCtlPid.xKpp"),
         (lambda t: ["--set", "vehicle.mass=-0.1"], "mass"),
         (lambda t: ["--firmware", "2020.02"], "firmware_variant"),
+        # one validation in every mode (issue 12, item 5): --fast refuses what the graph does
+        (lambda t: ["--set", "pid_rate.roll_kp=2000000"], "pid_rate.roll_kp"),
+        (lambda t: ["--set", "posCtlPid.rpLimit=1e5"], "posCtlPid.rpLimit"),
+        (lambda t: ["--real-time-factor", "-1"], "--real-time-factor"),
+        (lambda t: ["--real-time-factor", "nan"], "--real-time-factor"),
+        (lambda t: ["--timeout", "-1"], "--timeout"),
     ],
 )
 def test_bad_input_fails_before_flying_naming_the_field(tmp_path, capsys, args, field):
@@ -52,4 +58,5 @@ def test_bad_input_fails_before_flying_naming_the_field(tmp_path, capsys, args, 
     err = capsys.readouterr().err
     assert code == 2
     assert field in err, err
+    assert err.count(f"{field}:") <= 1, err  # the field named once, not twice
     assert not out.exists()  # nothing flew, nothing was written

@@ -48,6 +48,22 @@ _POSITIVE_PARAMS = ("posCtlPid.rpLimit", "posCtlPid.rLimit", "posCtlPid.pLimit",
                     "posCtlPid.xyVelMax", "posCtlPid.xVelMax", "posCtlPid.yVelMax",
                     "posCtlPid.zVelMax")
 """Limits must be > 0: a 0 output limit would silently mean "no limit" in the PID (§2)."""
+GAIN_RANGE = (-1e6, 1e6)
+"""Gains: any number of this size (plan A's kd is negative); beyond it a float32 PID only
+overflows."""
+LIMIT_MAX = 1e4
+"""Angle (deg) and velocity (m/s) limits: at most this."""
+
+
+def param_range(name: str) -> tuple[float, float, float]:
+    """(low, high, step) of a firmware parameter: the one range every mode checks
+    (:func:`validate_params`, the nodes' ROS parameter descriptors). A limit's low end is
+    exclusive (> 0)."""
+    if name in _UINT16_PARAMS:
+        return 0.0, 65535.0, 1.0  # uint16 in the firmware
+    if name in _POSITIVE_PARAMS:
+        return 0.0, LIMIT_MAX, 0.0
+    return GAIN_RANGE[0], GAIN_RANGE[1], 0.0
 
 
 def _build_defaults(variant: str) -> dict[str, float]:
@@ -120,8 +136,12 @@ def _check_value(name: str, value: object) -> float:
         if v != int(v):
             raise ValueError(f"{name}: must be an integer (a uint16 in the firmware), "
                              f"got {value!r}")
-    elif name in _POSITIVE_PARAMS and not v > 0.0:
-        raise ValueError(f"{name}: must be > 0, got {value!r}")
+    elif name in _POSITIVE_PARAMS:
+        if not 0.0 < v <= LIMIT_MAX:
+            raise ValueError(f"{name}: must be > 0 and <= {LIMIT_MAX:g}, got {value!r}")
+    elif not GAIN_RANGE[0] <= v <= GAIN_RANGE[1]:
+        raise ValueError(f"{name}: must be in [{GAIN_RANGE[0]:g}, {GAIN_RANGE[1]:g}], "
+                         f"got {value!r}")
     return v
 
 

@@ -31,6 +31,7 @@ from crazyflie_sil.config import (
 )
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.firmware import VARIANTS, default_params, validate_params
+from crazyflie_sil.firmware.params import param_range
 from crazyflie_sil.flight.plan import FlightPlan, load_plan
 from crazyflie_sil.model.vehicle import VehicleParams
 from crazyflie_sil.paths import profile_path
@@ -176,15 +177,6 @@ def declare_plan(node: Node, vehicle: VehicleParams | None = None) -> FlightPlan
     return load_plan(spec, *bbox)
 
 
-def _firmware_range(name: str) -> tuple[float, float, float]:
-    leaf = name.split(".", 1)[1]
-    if leaf in ("thrustBase", "thrustMin", "idleThrust"):
-        return 0.0, 65535.0, 1.0  # uint16 in the firmware
-    if "Limit" in leaf or "VelMax" in leaf:
-        return 0.0, 1e4, 0.0
-    return -1e6, 1e6, 0.0  # gains: any finite number (plan A's kd is negative)
-
-
 def declare_firmware(node: Node, plan: FlightPlan | None) -> tuple[str, dict[str, float],
                                                                     float]:
     """``firmware_variant``, ``gyro_lpf_hz`` and every firmware parameter of that variant.
@@ -208,7 +200,7 @@ def declare_firmware(node: Node, plan: FlightPlan | None) -> tuple[str, dict[str
         raise ConfigError(f"plan.gains.{str(exc).split(':', 1)[0]}", str(exc)) from exc
     values = {}
     for name, value in base.items():
-        lo, hi, step = _firmware_range(name)
+        lo, hi, step = param_range(name)
         values[name] = declare(node, name, float(gains.get(name, value)),
                                f"firmware parameter {name} (firmware.md §4)",
                                lo=lo, hi=hi, step=step)
