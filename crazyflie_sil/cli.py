@@ -59,6 +59,24 @@ def _print_summary(result, out=None) -> None:
         print(f"bag: {result.bag}", file=out)
 
 
+def _make_run_dir(run_dir: Path, bag: Path) -> None:
+    """The run directory, or a one-line reason naming ``--out`` (exit 2) instead of a
+    traceback: a file in the way, a path under a file, no permission, a read-only disk."""
+    if bag.exists() or bag.is_symlink():
+        raise ConfigError("--out", f"{bag} already exists; choose another run directory")
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        probe = run_dir / ".crazyflie_sil_write_test"
+        probe.touch()
+        probe.unlink()
+    except FileExistsError as exc:
+        raise ConfigError("--out", f"{run_dir} is a file, not a directory") from exc
+    except NotADirectoryError as exc:
+        raise ConfigError("--out", f"{run_dir}: a part of the path is a file") from exc
+    except OSError as exc:
+        raise ConfigError("--out", f"cannot write to {run_dir}: {exc.strerror or exc}") from exc
+
+
 def cmd_fly(args: argparse.Namespace) -> int:
     from crazyflie_sil.config import load_config, parse_overrides
     from crazyflie_sil.flight.plan import load_plan
@@ -78,10 +96,8 @@ def cmd_fly(args: argparse.Namespace) -> int:
     cfg = load_config(args.profile, args.firmware, args.seed, overrides, plan.gains)
     run_dir = args.out or _default_run_dir(args.plan)
     bag = None if args.no_record else run_dir / "bag"
-    if bag is not None and bag.exists():
-        raise ConfigError("--out", f"{bag} already exists; choose another run directory")
     if bag is not None:
-        run_dir.mkdir(parents=True, exist_ok=True)
+        _make_run_dir(run_dir, bag)
     if args.fast:
         from crazyflie_sil.interrupts import Interrupted, catch_interrupts
         from crazyflie_sil.sim.fast import run_fast

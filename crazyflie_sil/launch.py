@@ -153,7 +153,10 @@ def _run_graph(cfg: RunConfig, plan: FlightPlan, out: Path | None, mode: str,
     if out is not None and out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ConfigError("out", f"{out} exists and is not an empty directory")
     work = Path(tempfile.mkdtemp(prefix="crazyflie_sil_run_"))
+    # the bag directory travels in the params file (YAML-quoted there), not as ``-p out:=…``,
+    # which ROS parses as YAML: a ``#`` or ``: `` in the path would change it or kill the node
     extra_params = {"record": out is not None, "with_commander": True,
+                    "out": str(out.resolve()) if out is not None else "",
                     "timeout_s": float(timeout_s), "real_time_factor": float(real_time_factor),
                     "startup_timeout_s": float(startup_timeout_s)}
     keep = False
@@ -201,7 +204,7 @@ def _run_inprocess(cfg: RunConfig, out: Path | None, params_file: Path, ns: str,
     common = {"context": context, "use_global_arguments": False}
     classes: list[tuple[type[SimNode], list[str]]] = []
     if out is not None:
-        classes.append((RecorderNode, ["-p", f"out:={out.resolve()}"]))
+        classes.append((RecorderNode, []))
     classes += [(SensorsNode, []), (ControllerNode, []), (CommanderNode, []), (PlantNode, [])]
     nodes: list[SimNode] = []
     ex = None
@@ -312,7 +315,7 @@ def _run_multiprocess(cfg: RunConfig, out: Path | None, params_file: Path, ns: s
     try:
         with _signals() as sig:
             for name in names:
-                more = ["-p", f"out:={out.resolve()}"] if name == "recorder" and out else []
+                more: list[str] = []
                 stdout = open(logs / f"{name}.out", "w")  # noqa: SIM115 - closed in finally
                 stderr = open(logs / f"{name}.log", "w")  # noqa: SIM115
                 files += [stdout, stderr]

@@ -60,3 +60,26 @@ def test_bad_input_fails_before_flying_naming_the_field(tmp_path, capsys, args, 
     assert field in err, err
     assert err.count(f"{field}:") <= 1, err  # the field named once, not twice
     assert not out.exists()  # nothing flew, nothing was written
+
+
+@pytest.mark.parametrize("where", ["file", "under_a_file"])
+def test_an_unusable_out_is_one_line_naming_it(tmp_path, capsys, where):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    out = blocker if where == "file" else blocker / "run"
+    assert main(["fly", "--fast", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--out" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.graph
+@pytest.mark.parametrize("name", ["g run #1", "a: b"])
+def test_out_with_yaml_characters_records_where_it_says(tmp_path, capfd, name):
+    """The bag directory reaches the recorder through the params file: a ``#`` or ``: `` in
+    it no longer cuts the path or kills the node."""
+    out = tmp_path / name
+    code = main(["fly", "--inprocess", "--plan", "B", "--no-report", "--out", str(out)])
+    text = capfd.readouterr().out  # (capfd: the EventsExecutor's faulthandler needs an fd)
+    assert code == 0, text
+    assert (out / "bag" / "metadata.yaml").is_file()
+    assert f"bag: {out / 'bag'}" in text
