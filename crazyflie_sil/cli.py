@@ -11,6 +11,7 @@ import argparse
 import contextlib
 import datetime as _dt
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -160,7 +161,10 @@ def cmd_salvage(args: argparse.Namespace) -> int:
     try:
         rep = salvage(args.bag, args.out)
     except (SalvageError, FileNotFoundError) as exc:
-        raise ConfigError("BAG", str(exc)) from exc
+        text = str(exc)
+        if text.startswith("--out: "):
+            raise ConfigError("--out", text[len("--out: "):]) from exc
+        raise ConfigError("BAG", text) from exc
     if rep.intact:
         print(f"{rep.output}: intact, nothing to salvage ({rep.messages} messages)")
     else:
@@ -238,6 +242,12 @@ def main(argv: list[str] | None = None) -> int:
 
         print("crazyflie-sil: interrupted", file=sys.stderr)
         return exc.exit_code if isinstance(exc, Interrupted) else 130
+    except BrokenPipeError:  # e.g. `crazyflie-sil report … | head -1`: the reader left
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # no second error when Python flushes stdout
+        print("crazyflie-sil: error: stdout: the reading end closed early (broken pipe)",
+              file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

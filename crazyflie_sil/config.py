@@ -101,9 +101,14 @@ def flatten(params: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 def read_params_file(path: Path) -> dict[str, Any]:
     """The ``ros__parameters`` mapping of a ROS 2 params file (wildcard node ``/**``)."""
     try:
-        data = yamlio.load(path.read_text())
+        data = yamlio.load(yamlio.read_text(path))
     except yaml.YAMLError as exc:
         raise ConfigError("profile", f"malformed YAML: {exc}", str(path)) from exc
+    except UnicodeError as exc:
+        raise ConfigError("profile", f"not a UTF-8 text file ({exc.reason})",
+                          str(path)) from exc
+    except OSError as exc:
+        raise ConfigError("profile", f"cannot read: {exc.strerror or exc}", str(path)) from exc
     try:
         params = data["/**"]["ros__parameters"]
     except (TypeError, KeyError) as exc:

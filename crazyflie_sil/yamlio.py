@@ -33,4 +33,33 @@ def dump(data: Any) -> str:
 
 
 def load(text: str) -> Any:
-    return yaml.load(text, Loader=_LOADER)
+    """Parse ``text``; a document nested too deeply for the parser (or for the Python code
+    that walks it) is a :class:`yaml.YAMLError` too, so callers report it as malformed."""
+    try:
+        data = yaml.load(text, Loader=_LOADER)
+        _depth(data, 0)
+    except RecursionError as exc:
+        raise yaml.YAMLError(f"nested more than {MAX_DEPTH} levels deep") from exc
+    return data
+
+
+MAX_DEPTH = 100
+"""Nesting accepted in what users write (plans, profiles): far beyond any real file, far
+below Python's recursion limit for the code that validates it."""
+
+
+def _depth(node: Any, level: int) -> None:
+    if level > MAX_DEPTH:
+        raise RecursionError
+    if isinstance(node, dict):
+        for v in node.values():
+            _depth(v, level + 1)
+    elif isinstance(node, list):
+        for v in node:
+            _depth(v, level + 1)
+
+
+def read_text(path: Any) -> str:
+    """A user's text file (plan, profile, CSV) as str; not UTF-8 → :class:`UnicodeError`
+    with the reason, for the caller to name the file."""
+    return path.read_text(encoding="utf-8")

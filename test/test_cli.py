@@ -83,3 +83,74 @@ def test_out_with_yaml_characters_records_where_it_says(tmp_path, capfd, name):
     assert code == 0, text
     assert (out / "bag" / "metadata.yaml").is_file()
     assert f"bag: {out / 'bag'}" in text
+
+
+def _deep_plan(t):
+    nested = "x"
+    for _ in range(20000):
+        nested = "{a: " + nested + "}"
+    path = t / "deep.yaml"
+    path.write_text("name: " + nested + "\n")
+    return path
+
+
+@pytest.mark.parametrize(("argv", "field"), [
+    (lambda t: ["fly", "--fast", "--plan", str(_write(t / "bin.yaml", b"name: \xff\xfe\n"))],
+     "plan"),
+    (lambda t: ["fly", "--fast", "--plan", str(_deep_plan(t))], "plan"),
+    (lambda t: ["fly", "--fast", "--profile", str(_write(t / "p.yaml", b"\x00\xff"))],
+     "profile"),
+])
+def test_unreadable_inputs_are_one_line_exit_2(tmp_path, capsys, argv, field):
+    """A non-UTF-8 or absurdly nested file is a sentence naming it, not a traceback
+    (issue 12, item 9)."""
+    assert main(argv(tmp_path)) == 2
+    err = capsys.readouterr().err
+    assert f"{field}:" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) <= 3  # the YAML parser's own position lines
+
+
+def _write(path, data: bytes):
+    path.write_bytes(data)
+    return path
+
+
+@pytest.fixture(scope="module")
+def small_bag(tmp_path_factory):
+    from crazyflie_sil.config import load_config
+    from crazyflie_sil.flight.plan import load_plan
+    from crazyflie_sil.sim.fast import run_fast
+
+    plan = load_plan("B")
+    out = tmp_path_factory.mktemp("bag") / "bag"
+    run_fast(load_config("lab4", None, 0, None, plan.gains), plan, out, engine="reference")
+    return out
+
+
+def test_binary_compare_csv_and_salvage_onto_a_bag_are_one_line(tmp_path, capsys, small_bag):
+    binary = _write(tmp_path / "real.csv", b"\x00\xff\xfe\x01binary")
+    assert main(["report", str(small_bag), "--compare", str(binary),
+                 "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert "--compare" in err and "UTF-8" in err and "Traceback" not in err
+    assert main(["salvage", str(small_bag), "--out", str(small_bag)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("crazyflie-sil: error: --out:") and "Traceback" not in err
+
+
+def test_a_closed_pipe_is_a_sentence_not_a_traceback(small_bag, tmp_path):
+    """``crazyflie-sil report BAG | head -1``: the reader goes away after one line."""
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "crazyflie_sil.cli", "report",
+                             str(small_bag), "--out", str(tmp_path / "r")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.readline()
+    proc.stdout.close()  # as head does after its line
+    err = proc.stderr.read().decode()
+    proc.wait(timeout=120)
+    assert "Traceback" not in err, err
+    assert proc.returncode in (0, 2)  # 2 when a print met the closed pipe
+    if proc.returncode == 2:
+        assert "broken pipe" in err

@@ -171,3 +171,13 @@ def test_every_name_of_the_launchers_params_file_is_known(context, tmp_path: Pat
             check_parameter_names(node)
         finally:
             node.destroy_node()
+
+
+def test_a_malformed_params_file_is_one_line_exit_2(tmp_path, capsys):
+    from crazyflie_sil.nodes.controller import main
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("/**: {ros__parameters: [\n")
+    assert main(["controller", "--ros-args", "--params-file", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "bad ROS arguments" in err and "Traceback" not in err

@@ -285,8 +285,13 @@ def load_csv(path: Path | str) -> FlightData:
     src = str(path)
     if not path.is_file():
         raise ConfigError("--compare", f"no such file: {path}")
-    with path.open(newline="") as fh:
-        rows = list(csv.reader(fh))
+    try:
+        with path.open(newline="", encoding="utf-8") as fh:
+            rows = list(csv.reader(fh))
+    except UnicodeError as exc:
+        raise ConfigError("--compare", f"not a UTF-8 text CSV ({exc.reason})", src) from exc
+    except (csv.Error, OSError) as exc:
+        raise ConfigError("--compare", f"cannot read the CSV: {exc}", src) from exc
     rows = [r for r in rows if r and any(c.strip() for c in r) and not r[0].startswith("#")]
     if not rows:
         raise ConfigError("columns", "empty file: expected a header t, x, y, z", src)

@@ -285,6 +285,9 @@ def salvage(path: str | Path, output: str | Path | None = None) -> SalvageReport
         out_dir, name = work, src.name
     else:
         out_dir, name = Path(output), None
+        if out_dir.exists() and (not out_dir.is_dir() or any(out_dir.iterdir())):
+            raise SalvageError(f"--out: {out_dir} exists and is not an empty directory "
+                               "(salvage writes a new bag there)")
 
     custom = dict(scan.custom_data)
     custom["salvaged"] = "true"

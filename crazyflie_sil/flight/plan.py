@@ -135,7 +135,11 @@ def load_plan(spec: str | Path, bbox_xy: float = 10.0, bbox_z: float = 10.0) -> 
     if not path.is_file():
         raise ConfigError("plan", f"no such plan file: {path} (use A, B or a YAML path)")
     try:
-        data = yamlio.load(path.read_text())
+        data = yamlio.load(yamlio.read_text(path))
     except yaml.YAMLError as exc:
         raise ConfigError("plan", f"malformed YAML: {exc}", str(path)) from exc
+    except UnicodeError as exc:
+        raise ConfigError("plan", f"not a UTF-8 text file ({exc.reason})", str(path)) from exc
+    except OSError as exc:
+        raise ConfigError("plan", f"cannot read: {exc.strerror or exc}", str(path)) from exc
     return plan_from_dict(data, str(path), bbox_xy, bbox_z)

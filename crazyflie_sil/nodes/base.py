@@ -493,11 +493,18 @@ def main_for(node_cls: type[SimNode], argv: Sequence[str] | None = None) -> int:
                                      description=(node_cls.__doc__ or "").split("\n")[0])
     parser.add_argument("--executor", choices=("events", "single"), default="events",
                         help="rclpy executor (default: events)")
-    opts = parser.parse_args(remove_ros_args(args)[1:])
+    from rclpy.impl.implementation_singleton import rclpy_implementation
+
     from crazyflie_sil.nodes.params import check_parameter_names
 
     context = Context()
-    rclpy.init(args=args, context=context, signal_handler_options=SignalHandlerOptions.NO)
+    try:  # a malformed --params-file or -p: one line naming it, not rcl's traceback
+        opts = parser.parse_args(remove_ros_args(args)[1:])
+        rclpy.init(args=args, context=context, signal_handler_options=SignalHandlerOptions.NO)
+    except rclpy_implementation.RCLError as exc:
+        print(f"{node_cls.NODE_NAME}: bad ROS arguments: {str(exc).splitlines()[0]}",
+              file=sys.stderr)
+        return 2
     signals = Signals().__enter__()
     node: SimNode | None = None
     executor: Executor | None = None
