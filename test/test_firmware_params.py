@@ -44,7 +44,9 @@ def test_variant_specific_names() -> None:
     for name in ("posCtlPid.xKff", "posCtlPid.zKff", "velCtlPid.vxKff", "velCtlPid.vzKff",
                  "pid_attitude.roll_kff", "pid_attitude.yaw_kff", "pid_rate.pitch_kff"):
         assert new[name] == 0.0
-    assert len(new) == len(old) + 12 + 2  # 12 kff, rLimit/pLimit/x/yVelMax vs rp/xy
+    assert new["pid_attitude.yawMaxDelta"] == 0.0 and "pid_attitude.yawMaxDelta" not in old
+    # 12 kff, rLimit/pLimit/x/yVelMax vs rp/xy, yawMaxDelta
+    assert len(new) == len(old) + 12 + 2 + 1
 
 
 def test_default_params_returns_a_copy() -> None:

@@ -123,6 +123,17 @@ class AttitudeController:
         """``attitudeControllerGetActuatorOutput``: (roll, pitch, yaw) int16, yaw not negated."""
         return self.roll_output, self.pitch_output, self.yaw_output
 
+    def reset_roll_attitude(self, roll: np.float32 = ZERO) -> None:
+        """``attitudeControllerResetRollAttitudePID``: the roll attitude PID alone (2021.06:
+        ``pidReset(&pidRoll)``, ``roll`` ignored; 2026.08 takes the measured roll as the
+        previous measurement). 2021.06's ``controllerPid`` calls it on every attitude tick of
+        roll-rate mode; 2026.08's no longer does (firmware.md §6)."""
+        self.pid_roll.reset(roll)
+
+    def reset_pitch_attitude(self, pitch: np.float32 = ZERO) -> None:
+        """``attitudeControllerResetPitchAttitudePID``: as :meth:`reset_roll_attitude`."""
+        self.pid_pitch.reset(pitch)
+
     def reset_all(self, roll: np.float32, pitch: np.float32, yaw: np.float32) -> None:
         """``attitudeControllerResetAllPID``: attitude PIDs to the current attitude (2026; 2021
         ignores it), rate PIDs to 0 (firmware.md §6)."""

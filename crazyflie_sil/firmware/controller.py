@@ -6,24 +6,43 @@ distribution. Scheduling (firmware.md §1): a stage runs when ``tick % (1000 / r
 attitude + rate at 500 Hz (even ticks, dt 0.002 s), position + velocity at 100 Hz (ticks
 divisible by 10, dt 0.01 s), power distribution every tick. Order inside ``controllerPid``:
 
-1. (2026.08) setpoint mode changed since the last call → ``controllerPidReinitialize``;
-2. (attitude ticks) yaw setpoint: modeAbs → the commanded yaw;
-3. (position ticks) position PID → velocity PID → roll/pitch setpoint and thrust;
-4. (attitude ticks) manual overrides (modes disabled: thrust and roll/pitch from the raw
-   setpoint, i.e. 0 for "no setpoint"), attitude PID, rate PID on (gyro.x, −gyro.y, gyro.z),
-   actuator outputs with control.yaw negated;
+1. (2026.08) the setpoint's mode struct differs from the previous call's (all seven modes, the
+   firmware's ``memcmp``) → ``controllerPidReinitialize``;
+2. (attitude ticks) yaw setpoint: yaw velocity mode integrates ``attitude_rate.yaw`` ·
+   ``ATTITUDE_UPDATE_DT`` (2026.08: then the optional ``pid_attitude.yawMaxDelta`` limit);
+   otherwise 2021.06 takes ``attitude.yaw`` whatever the mode, 2026.08 takes it in yaw
+   absolute mode, the yaw of ``attitude_quaternion`` in quaternion mode and keeps the previous
+   value else; the result is wrapped into [−180, 180] (``capAngle``, :func:`cap_angle`);
+3. (position ticks) position PID (per axis in absolute mode) → velocity PID → roll/pitch
+   setpoint and thrust; it runs whatever the modes (:mod:`.position_controller`);
+4. (attitude ticks) manual overrides: z disabled → thrust = ``setpoint.thrust``; x or y
+   disabled → roll/pitch setpoint = ``setpoint.attitude.roll/pitch``; attitude PID; roll or
+   pitch in velocity (rate) mode → that rate setpoint = ``setpoint.attitude_rate`` (2021.06
+   also resets that axis's attitude PID); rate PID on (gyro.x, −gyro.y, gyro.z); actuator
+   outputs with control.yaw negated;
 5. (every tick) control thrust = the latest thrust; if it is 0: controls zeroed, all 12 PIDs
    reset (variant-specific reset), yaw setpoint = measured yaw, and on 2026.08 also
    ``controllerPidReinitialize``.
 
-"No setpoint" (``setpoint=None``) is the firmware's null setpoint: all modes disabled, thrust 0,
-so motors are 0 and the PIDs are reset every tick. Every ``setpoint`` given is all-modes
-absolute (x, y, z, yaw).
+The PID controller ignores the full-state fields ``acceleration`` and ``jerk`` (neither
+``controller_pid.c`` nor ``position_controller_pid.c`` reads them). 2021.06's
+``positionController`` writes its velocity setpoint back into the setpoint struct; the
+commander copies a fresh setpoint every tick, so nothing of it survives the tick, and the
+emulation never modifies the :class:`~.setpoint.Setpoint` it is given.
+
+``setpoint`` is a :class:`~.setpoint.Setpoint` (any modes), ``None`` (the null setpoint: every
+mode disabled, thrust 0, so motors are 0 and the PIDs are reset every tick) or the common
+4-tuple (x, y, z, yaw_deg) with x, y, z and yaw absolute, the position packet's and the
+high-level commander's setpoint without feed-forward. The 4-tuple and ``None`` take an inlined
+path (the simulator's hot loop); it computes exactly what the general path computes for
+:func:`~.setpoint.position_setpoint` and :func:`~.setpoint.null_setpoint`
+(``test/test_firmware_setpoint_modes.py``).
 
 This module is only the orchestration of ``controllerPid``: every computation is a call into
 the stage modules (:mod:`.lpf2p`, :mod:`.position_controller`, :mod:`.attitude_controller`,
-:mod:`.power_distribution`), one call per firmware function. The firmware's structs hold
-float32: the inputs are rounded to float32 as they are written into them (``state_t``,
+:mod:`.power_distribution`), one call per firmware function, plus ``controller_pid.c``'s own
+``capAngle`` and the ``quat2rpy``/``degrees`` of ``math3d.h`` it calls. The firmware's structs
+hold float32: the inputs are rounded to float32 as they are written into them (``state_t``,
 ``sensorData_t``, ``setpoint_t``), and everything after is float32 arithmetic
 (:mod:`.cfloat`); the read-outs give those float32 values as Python floats.
 ``test/test_firmware_controller.py`` replays the real firmware's recorded vectors through it
@@ -38,14 +57,16 @@ from collections.abc import Mapping
 import numpy as np
 
 from .attitude_controller import ATTITUDE_RATE, AttitudeController
-from .cfloat import ZERO, f32
+from .cfloat import M_PI_F, ZERO, f32
 from .lpf2p import Lpf2p
 from .params import check_variant, default_params, validate_params
 from .position_controller import POSITION_RATE, PositionController, make_position_controller
 from .power_distribution import power_distribution_2021, power_distribution_2026
+from .setpoint import AXES, Mode, Setpoint
 
-__all__ = ["FirmwareController", "GYRO_LPF_SAMPLE_RATE", "GYRO_LPF_CUTOFF_FREQ",
-           "RATE_MAIN_LOOP"]
+__all__ = ["ATTITUDE_UPDATE_DT", "FirmwareController", "GYRO_LPF_SAMPLE_RATE",
+           "GYRO_LPF_CUTOFF_FREQ", "RATE_MAIN_LOOP", "atan2f", "cap_angle", "degrees",
+           "quat2rpy_yaw"]
 
 RATE_MAIN_LOOP = 1000
 """Hz, the stabilizer loop (firmware.md §1)."""
@@ -55,13 +76,91 @@ GYRO_LPF_CUTOFF_FREQ = 80.0
 ATTITUDE_DIVIDER = RATE_MAIN_LOOP // ATTITUDE_RATE  # 2
 POSITION_DIVIDER = RATE_MAIN_LOOP // POSITION_RATE  # 10
 
+ATTITUDE_UPDATE_DT = f32(1.0) / f32(ATTITUDE_RATE)
+"""``(float)(1.0f/ATTITUDE_RATE)``, s: the yaw-rate integration step (0.002f)."""
+
 Vec3 = tuple[float, float, float]
 Vec3f = tuple[np.float32, np.float32, np.float32]
-Setpoint = tuple[float, float, float, float]
+PositionTuple = tuple[float, float, float, float]
+"""(x, y, z, yaw_deg) with x, y, z and yaw absolute."""
 
 _ZERO3 = (ZERO, ZERO, ZERO)
 _ABS3 = (True, True, True)
 _DISABLED3 = (False, False, False)
+_ABS = Mode.ABS
+_VELOCITY = Mode.VELOCITY
+_DISABLE = Mode.DISABLE
+_NULL_MODES: tuple[Mode, ...] = (_DISABLE,) * len(AXES)
+"""The null setpoint's modes (and the firmware's zero-initialised previous mode)."""
+_POSITION_MODES: tuple[Mode, ...] = tuple(_ABS if a in ("x", "y", "z", "yaw") else _DISABLE
+                                          for a in AXES)
+"""The 4-tuple's modes: x, y, z, yaw absolute."""
+
+_180 = f32(180.0)
+_360 = f32(360.0)
+_ONE = f32(1.0)
+_TWO = f32(2.0)
+_RAD_TO_DEG = _180 / M_PI_F  # math3d.h degrees(): (180.0f / M_PI_F) * radians
+_CAP_QUICK = f32(540.0)
+_CAP_EXACT_LIMIT = 2.0 ** 27
+
+
+def cap_angle(angle: np.float32) -> np.float32:
+    """``capAngle`` (``controller_pid.c``, both variants): subtract 360 while above 180, add
+    360 while below −180, each step a float32 operation; NaN passes through.
+
+    Beyond ±540 the loops' result is computed without running them (:func:`_cap_angle_far`):
+    the same number, but a huge angle cannot spin the emulation."""
+    result = angle
+    if result > _CAP_QUICK or result < -_CAP_QUICK:
+        result = _cap_angle_far(result)
+    while result > _180:
+        result = result - _360
+    while result < -_180:
+        result = result + _360
+    return result
+
+
+def _cap_angle_far(angle: np.float32) -> np.float32:
+    """What ``capAngle``'s loops leave of |angle| > 540.
+
+    Below 2²⁷ every step of the loops is exact in float32 (the angle and 360 are both
+    multiples of the angle's ulp, ≤ 8), so the loops compute angle ∓ 360·n exactly, n the
+    number of steps down to [−180, 180]; that is computed here in double (exact too). At or
+    beyond 2²⁷ the firmware's steps round, and from 2³³ on (or for ±inf) ``x - 360.0f == x``:
+    the loop never ends and the stabilizer task hangs. The emulation refuses those values."""
+    x = float(angle)
+    if not abs(x) < _CAP_EXACT_LIMIT:
+        raise ValueError(f"yaw: {x!r} deg cannot be wrapped: the firmware's capAngle loops "
+                         "for millions of steps or forever beyond ±2^27 deg")
+    if x > 0.0:
+        x = x - 360.0 * math.ceil((x - 180.0) / 360.0)
+    else:
+        x = x + 360.0 * math.ceil((-180.0 - x) / 360.0)
+    return f32(x)
+
+
+def atan2f(y: np.float32, x: np.float32) -> np.float32:
+    """``atan2f`` as the double-precision arctangent of the float32 arguments, rounded once
+    (the :mod:`.cfloat` convention for libm functions)."""
+    return f32(math.atan2(y, x))
+
+
+def degrees(radians: np.float32) -> np.float32:
+    """``degrees`` (``math3d.h``): ``(180.0f / M_PI_F) * radians``."""
+    return _RAD_TO_DEG * radians
+
+
+def quat2rpy_yaw(qx: np.float32, qy: np.float32, qz: np.float32,
+                 qw: np.float32) -> np.float32:
+    """The yaw (``.z``, radians) of ``quat2rpy`` (``math3d.h``):
+    ``atan2f(2.0f * (w·z + x·y), 1 - 2 * (y·y + z·z))``, float32 throughout."""
+    return atan2f(_TWO * (qw * qz + qx * qy), _ONE - _TWO * (qy * qy + qz * qz))
+
+
+_NO_SETPOINT = Setpoint()
+"""What ``setpoint=None`` stands for: the null setpoint, but see :meth:`FirmwareController.step`
+for its one difference on 2021.06."""
 
 
 def _f32x3(v: Vec3) -> Vec3f:
@@ -97,9 +196,9 @@ class FirmwareController:
     """
 
     __slots__ = ("_variant", "_params", "_gyro_lpf_hz", "_new", "_idle", "_mixer",
-                 "_motors_zero", "_gyro_lpf", "_pos", "_att", "_roll_sp", "_pitch_sp",
-                 "_yaw_sp", "_rate_sp", "_thrust", "_control", "_prev_mode_abs", "_motors",
-                 "_gx", "_gy", "_gz")
+                 "_motors_zero", "_yaw_max_delta", "_gyro_lpf", "_pos", "_att", "_roll_sp",
+                 "_pitch_sp", "_yaw_sp", "_rate_sp", "_thrust", "_control", "_prev_modes",
+                 "_motors", "_gx", "_gy", "_gz")
 
     def __init__(self, variant: str = "2026.08", params: Mapping[str, float] | None = None,
                  gyro_lpf_hz: float = GYRO_LPF_CUTOFF_FREQ) -> None:
@@ -113,6 +212,8 @@ class FirmwareController:
         # powerDistribution + the variant's saturation (firmware.md §8)
         self._mixer = power_distribution_2026 if self._new else power_distribution_2021
         self._motors_zero = self._mixer(ZERO, 0, 0, 0, self._idle)
+        # attitudeControllerGetYawMaxDelta (2026.08; 0 = off, and 2021.06 has none)
+        self._yaw_max_delta = f32(full.get("pid_attitude.yawMaxDelta", 0.0))
         self.reset()
 
     def reset(self) -> None:
@@ -128,16 +229,27 @@ class FirmwareController:
         self._rate_sp = _ZERO3  # rateDesired
         self._thrust = ZERO  # actuatorThrust
         self._control = (0, 0, 0)
-        self._prev_mode_abs = False  # the firmware's zero-initialised mode struct
+        self._prev_modes = _NULL_MODES  # the firmware's zero-initialised mode struct
         self._motors = (0, 0, 0, 0)
         self._gx = self._gy = self._gz = ZERO
 
-    def step(self, tick: int, setpoint: Setpoint | None, position: Vec3, velocity: Vec3,
-             attitude_deg: Vec3, gyro_deg_s: Vec3) -> tuple[int, int, int, int]:
+    def step(self, tick: int, setpoint: Setpoint | PositionTuple | None, position: Vec3,
+             velocity: Vec3, attitude_deg: Vec3, gyro_deg_s: Vec3) -> tuple[int, int, int, int]:
         """Run firmware tick ``tick`` (1, 2, 3, … at 1 kHz); return the four PWM counts.
 
-        Units (firmware.md §9): setpoint (x, y, z m world ENU, yaw deg) or None; position m;
-        velocity m/s world; attitude deg (roll, legacy pitch + = nose up, yaw); gyro deg/s body.
+        ``setpoint``: a :class:`~.setpoint.Setpoint`, the 4-tuple (x, y, z m world ENU, yaw
+        deg; x, y, z, yaw absolute) or None ("no setpoint"). Units (firmware.md §9):
+        position m; velocity m/s world; attitude deg (roll, legacy pitch + = nose up, yaw);
+        gyro deg/s body.
+
+        None is the null setpoint (:func:`~.setpoint.null_setpoint`) with one difference, on
+        2021.06 only: the yaw setpoint is held instead of taking the null setpoint's yaw 0.
+        Motors, controls, thrust and PID states are the same either way (thrust 0 resets
+        everything and sets the yaw setpoint to the measured yaw at the end of the tick); only
+        the :attr:`rate_setpoint` read-out of those ticks differs. That is how the emulation
+        behaved before setpoint modes existed, pinned by the recorded fixture of
+        ``test/test_firmware_controller.py``; pass ``null_setpoint()`` for the firmware's
+        numbers.
         """
         # -- sensor driver: sensorData.gyro (float32), applyAxis3fLpf (§1, §3) --
         gx, gy, gz = gyro_deg_s
@@ -153,12 +265,18 @@ class FirmwareController:
         self._gx = gx
         self._gy = gy
         self._gz = gz
+        if setpoint is None:
+            setpoint = _NO_SETPOINT
+        if isinstance(setpoint, Setpoint):
+            return self._controller_pid(tick, setpoint, position, velocity, attitude_deg,
+                                        gx, gy, gz)
 
-        # -- controllerPid (§6) --
-        mode_abs = setpoint is not None
-        if self._new and mode_abs is not self._prev_mode_abs:
-            self._prev_mode_abs = mode_abs
-            self._reinitialize(_f32x3(position), _f32x3(attitude_deg))
+        # -- controllerPid (§6) for the 4-tuple: _controller_pid with its modes folded in --
+        if self._prev_modes is not _POSITION_MODES:
+            prev = self._prev_modes
+            self._prev_modes = _POSITION_MODES
+            if self._new and prev != _POSITION_MODES:
+                self._reinitialize(_f32x3(position), _f32x3(attitude_deg))
         if tick % ATTITUDE_DIVIDER:
             # No stage runs; thrust and controls are those of the last tick, so power
             # distribution would give the last motors again -- unless the thrust is 0
@@ -170,22 +288,17 @@ class FirmwareController:
 
         attitude = _f32x3(attitude_deg)
         roll, pitch, yaw = attitude
-        if mode_abs:
-            self._yaw_sp = f32(setpoint[3])
+        yaw_sp = f32(setpoint[3])  # modeAbs, then capAngle
+        if yaw_sp > _180 or yaw_sp < -_180:
+            yaw_sp = cap_angle(yaw_sp)
+        self._yaw_sp = yaw_sp
         if tick % POSITION_DIVIDER == 0:
-            if mode_abs:
-                sp_pos, modes = (f32(setpoint[0]), f32(setpoint[1]), f32(setpoint[2])), _ABS3
-            else:
-                sp_pos, modes = _ZERO3, _DISABLED3
+            sp_pos = (f32(setpoint[0]), f32(setpoint[1]), f32(setpoint[2]))
             self._roll_sp, self._pitch_sp, self._thrust = self._pos.update(
-                sp_pos, _ZERO3, modes, False, _f32x3(position), _f32x3(velocity), yaw)
-        if not mode_abs:
-            # Manual overrides with the null setpoint: thrust and roll/pitch from it (0).
-            self._thrust = ZERO
-            self._roll_sp = self._pitch_sp = ZERO
+                sp_pos, _ZERO3, _ABS3, False, _f32x3(position), _f32x3(velocity), yaw)
         att = self._att
         self._rate_sp = rr, pr, yr = att.correct_attitude(roll, pitch, yaw, self._roll_sp,
-                                                         self._pitch_sp, self._yaw_sp)
+                                                         self._pitch_sp, yaw_sp)
         c_roll, c_pitch, c_yaw = att.correct_rate(gx, -gy, gz, rr, pr, yr)
 
         # -- control.thrust = latest thrust; thrust 0 → zero + reset (§6); mixing (§8) --
@@ -198,6 +311,92 @@ class FirmwareController:
         self._control = (c_roll, c_pitch, c_yaw)
         self._motors = motors = self._mixer(thrust, c_roll, c_pitch, c_yaw, self._idle)
         return motors
+
+    def _controller_pid(self, tick: int, sp: Setpoint, position: Vec3, velocity: Vec3,
+                        attitude_deg: Vec3, gx: np.float32, gy: np.float32,
+                        gz: np.float32) -> tuple[int, int, int, int]:
+        """``controllerPid`` + power distribution for any setpoint (steps 1–5 of the module
+        docstring); the gyro is already filtered."""
+        modes = sp.mode
+        mode_x, mode_y, mode_z, mode_roll, mode_pitch, mode_yaw, mode_quat = modes
+        # setpointModeChanged: memcmp of the whole mode struct with the previous call's
+        prev = self._prev_modes
+        if modes is not prev:
+            self._prev_modes = modes
+            if self._new and modes != prev:
+                self._reinitialize(_f32x3(position), _f32x3(attitude_deg))
+        if tick % ATTITUDE_DIVIDER:
+            if self._thrust == ZERO:  # as in step
+                self._thrust_zero(_f32x3(position), _f32x3(attitude_deg))
+                self._motors = self._motors_zero
+            return self._motors
+
+        attitude = _f32x3(attitude_deg)
+        roll, pitch, yaw = attitude
+        self._yaw_sp = self._yaw_setpoint(sp, mode_yaw, mode_quat, yaw)
+        if tick % POSITION_DIVIDER == 0:
+            # positionController runs whatever the modes; an axis not in modeAbs takes the
+            # setpoint velocity (velocity and disabled alike)
+            self._roll_sp, self._pitch_sp, self._thrust = self._pos.update(
+                _f32x3(sp.position), _f32x3(sp.velocity),
+                (mode_x == _ABS, mode_y == _ABS, mode_z == _ABS), bool(sp.velocity_body),
+                _f32x3(position), _f32x3(velocity), yaw)
+        # Switch between manual and automatic position control
+        if mode_z == _DISABLE:
+            self._thrust = f32(sp.thrust)
+        if mode_x == _DISABLE or mode_y == _DISABLE:
+            sp_roll, sp_pitch, _ = sp.attitude
+            self._roll_sp = f32(sp_roll)
+            self._pitch_sp = f32(sp_pitch)
+        att = self._att
+        rr, pr, yr = att.correct_attitude(roll, pitch, yaw, self._roll_sp, self._pitch_sp,
+                                          self._yaw_sp)
+        # Rate mode for roll/pitch: the commanded rate replaces the attitude PID's output
+        if mode_roll == _VELOCITY:
+            rr = f32(sp.attitude_rate[0])
+            if not self._new:
+                att.reset_roll_attitude()
+        if mode_pitch == _VELOCITY:
+            pr = f32(sp.attitude_rate[1])
+            if not self._new:
+                att.reset_pitch_attitude()
+        self._rate_sp = (rr, pr, yr)
+        c_roll, c_pitch, c_yaw = att.correct_rate(gx, -gy, gz, rr, pr, yr)
+
+        thrust = self._thrust  # control.thrust; thrust 0 → zero + reset (§6); mixing (§8)
+        if thrust == ZERO:
+            self._thrust_zero(_f32x3(position), attitude)
+            self._motors = motors = self._motors_zero
+            return motors
+        c_yaw = -c_yaw
+        self._control = (c_roll, c_pitch, c_yaw)
+        self._motors = motors = self._mixer(thrust, c_roll, c_pitch, c_yaw, self._idle)
+        return motors
+
+    def _yaw_setpoint(self, sp: Setpoint, mode_yaw: Mode, mode_quat: Mode,
+                      yaw: np.float32) -> np.float32:
+        """attitudeDesired.yaw of this attitude tick (step 2 of the module docstring)."""
+        yaw_sp = self._yaw_sp
+        if mode_yaw == _VELOCITY:  # rate-controlled yaw moves the yaw angle setpoint
+            yaw_sp = yaw_sp + f32(sp.attitude_rate[2]) * ATTITUDE_UPDATE_DT
+            if self._new:
+                yaw_sp = cap_angle(yaw_sp)
+                max_delta = self._yaw_max_delta
+                if max_delta != ZERO:  # keep it within ±yawMaxDelta of the measured yaw
+                    delta = cap_angle(yaw_sp - yaw)
+                    if delta > max_delta:
+                        yaw_sp = yaw + max_delta
+                    elif delta < -max_delta:
+                        yaw_sp = yaw - max_delta
+        elif not self._new:
+            if sp is not _NO_SETPOINT:  # None holds the yaw setpoint (see step)
+                yaw_sp = f32(sp.attitude[2])  # 2021.06: "else", whatever the yaw mode
+        elif mode_yaw == _ABS:
+            yaw_sp = f32(sp.attitude[2])
+        elif mode_quat == _ABS:
+            qx, qy, qz, qw = sp.attitude_quaternion
+            yaw_sp = degrees(quat2rpy_yaw(f32(qx), f32(qy), f32(qz), f32(qw)))
+        return cap_angle(yaw_sp)
 
     def _reinitialize(self, position: Vec3f, attitude: Vec3f) -> None:
         """2026.08 ``controllerPidReinitialize`` (firmware.md §6): position PIDs to the

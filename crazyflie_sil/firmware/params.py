@@ -11,6 +11,10 @@ Differences between the variants (firmware.md §0, §4, §5):
   ``posCtlPid.xyVelMax``; 2026.08 has ``rLimit``/``pLimit`` and ``xVelMax``/``yVelMax``.
 * 2026.08 has a feed-forward gain on every PID (``kff`` was added in 2022.12): ``posCtlPid.xKff``,
   ``velCtlPid.vxKff``, ``pid_attitude.roll_kff``, ``pid_rate.roll_kff`` …, all 0 by default.
+* 2026.08 has ``pid_attitude.yawMaxDelta`` (deg, ``attitude_pid_controller.c``, default
+  ``YAW_MAX_DELTA`` = 0 = off): in yaw-rate mode ``controllerPid`` keeps the integrated yaw
+  setpoint within ±yawMaxDelta of the measured yaw. 2021.06 has no such limit (it came in
+  2022.01 as a compile-time define, and became this parameter later).
 
 Not parameters here, because they are compile-time constants of the firmware: the integration
 limits (5000 on position/velocity, 20/20/360 attitude, 33.3/33.3/166.7 rate), the 1.1 limit
@@ -49,6 +53,10 @@ _POSITIVE_PARAMS = ("posCtlPid.rpLimit", "posCtlPid.rLimit", "posCtlPid.pLimit",
                     "posCtlPid.zVelMax")
 """Limits must be > 0: a 0 output limit would silently mean "no limit" in the PID (§2)."""
 
+_NON_NEGATIVE_PARAMS = ("pid_attitude.yawMaxDelta",)
+"""Must be ≥ 0: 0 is "off"; a negative delta would pull the yaw setpoint off the measured yaw
+on every tick (the firmware accepts it; the emulation refuses it as a mistake)."""
+
 
 def _build_defaults(variant: str) -> dict[str, float]:
     new = variant == "2026.08"
@@ -86,6 +94,8 @@ def _build_defaults(variant: str) -> dict[str, float]:
             p[f"{group}.{ax}_kd"] = kd
             if new:
                 p[f"{group}.{ax}_kff"] = 0.0
+    if new:
+        p["pid_attitude.yawMaxDelta"] = 0.0
     p["powerDist.idleThrust"] = 0.0
     return p
 
@@ -122,6 +132,8 @@ def _check_value(name: str, value: object) -> float:
                              f"got {value!r}")
     elif name in _POSITIVE_PARAMS and not v > 0.0:
         raise ValueError(f"{name}: must be > 0, got {value!r}")
+    elif name in _NON_NEGATIVE_PARAMS and not v >= 0.0:
+        raise ValueError(f"{name}: must be >= 0 (0 = off), got {value!r}")
     return v
 
 
@@ -132,7 +144,8 @@ def validate_params(variant: str, params: Mapping[str, object] | None) -> dict[s
     Raises ValueError whose message starts with ``"<name>: "`` for an unknown name (with the
     closest valid name suggested, and a note when the name belongs to the other variant), a
     non-numeric or non-finite value, or a value out of range (thrustBase/thrustMin/idleThrust
-    integers in [0, 65535]; limits > 0; gains any finite number — plan A's kd is negative).
+    integers in [0, 65535]; limits > 0; yawMaxDelta ≥ 0; gains any finite number — plan A's kd
+    is negative).
     """
     defaults = _DEFAULTS[check_variant(variant)]
     out: dict[str, float] = {}
