@@ -458,6 +458,12 @@ class FirmwareController:
         return (float(r), float(p), float(y))
 
     @property
+    def setpoint_mode(self) -> dict[str, Mode]:
+        """The modes of the last step's setpoint, by axis (``x`` … ``quat``); all disabled
+        before the first step and for None. 2026.08 re-initialises when these change."""
+        return dict(zip(AXES, self._prev_modes, strict=True))
+
+    @property
     def thrust(self) -> float:
         """``actuatorThrust`` (= control.thrust), PWM counts, a float32 value."""
         return float(self._thrust)

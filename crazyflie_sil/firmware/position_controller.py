@@ -19,9 +19,14 @@ these limits at the start of every call; since parameters are fixed at construct
 are set once in ``__init__`` (same numbers). All six PIDs have their derivative low-passed at
 20 Hz, sampled at 100 Hz (§4) — irrelevant with the default gains (kd = 0), not with plan gains.
 
-Axes not in absolute mode take the commanded velocity instead (world frame unless
-``velocity_body``); the emulated setpoint source only uses absolute mode, and "no setpoint"
-(all modes disabled, zero velocity) — see :mod:`.controller`.
+Per axis (``mode_abs``): x, y, z in modeAbs run the position PID, whose output replaces the
+setpoint velocity; any other mode (velocity, and disabled alike: the C tests only for modeAbs)
+takes the setpoint velocity as it is. Its frame: world unless ``velocity_body``, whose x, y are
+in the yaw-aligned body frame. 2021.06 rotates a body-frame command into the world frame
+(vx_w = vx_b·cosψ − vy_b·sinψ, vy_w = vy_b·cosψ + vx_b·sinψ) and leaves a world one as is;
+2026.08 rotates a world-frame command into the yaw-aligned frame and leaves a body one as is.
+z is always world. Both stages run on every position tick whatever the modes; which of their
+outputs are used is :mod:`.controller`'s business (manual overrides, firmware.md §6).
 
 Arithmetic is float32 in the C's order (:mod:`.cfloat`): the yaw in radians is
 ``(yaw · (float)M_PI) / 180.0f``, its sine and cosine ``sinf``/``cosf``; limits, gains and the
@@ -121,9 +126,11 @@ class PositionController:
         """``positionController`` + ``velocityController``: return (roll_sp, pitch_sp, thrust).
 
         ``mode_abs`` is per axis (x, y, z): True = modeAbs (run the position PID), False = use
-        ``setpoint_velocity``. Afterwards :attr:`velocity_desired` holds the velocity PIDs'
-        desired values in the variant's frame (the firmware's ``posCtl.targetVX`` …) and
-        :attr:`velocity_setpoint` the same in the **world** frame (m/s), for telemetry.
+        ``setpoint_velocity`` (world frame, or x, y in the yaw-aligned frame with
+        ``velocity_body``; see the module docstring for each variant's rotation).
+        Afterwards :attr:`velocity_desired` holds the velocity PIDs' desired values in the
+        variant's frame (the firmware's ``posCtl.targetVX`` …) and :attr:`velocity_setpoint`
+        the same in the **world** frame (m/s), for telemetry.
         """
         raise NotImplementedError  # pragma: no cover
 
