@@ -288,8 +288,9 @@ class FirmwareController:
 
         attitude = _f32x3(attitude_deg)
         roll, pitch, yaw = attitude
-        yaw_sp = f32(setpoint[3])  # modeAbs, then capAngle
-        if yaw_sp > _180 or yaw_sp < -_180:
+        yaw_cmd = setpoint[3]
+        yaw_sp = f32(yaw_cmd)  # modeAbs, then capAngle (a no-op within ±180, NaN aside)
+        if not -180.0 <= yaw_cmd <= 180.0:
             yaw_sp = cap_angle(yaw_sp)
         self._yaw_sp = yaw_sp
         if tick % POSITION_DIVIDER == 0:
