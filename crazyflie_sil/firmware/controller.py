@@ -31,11 +31,11 @@ commander copies a fresh setpoint every tick, so nothing of it survives the tick
 emulation never modifies the :class:`~.setpoint.Setpoint` it is given.
 
 ``setpoint`` is a :class:`~.setpoint.Setpoint` (any modes), ``None`` (the null setpoint: every
-mode disabled, thrust 0, so motors are 0 and the PIDs are reset every tick) or the common
-4-tuple (x, y, z, yaw_deg) with x, y, z and yaw absolute, the position packet's and the
-high-level commander's setpoint without feed-forward. The 4-tuple and ``None`` take an inlined
-path (the simulator's hot loop); it computes exactly what the general path computes for
-:func:`~.setpoint.position_setpoint` and :func:`~.setpoint.null_setpoint`
+mode disabled, thrust 0, so motors are 0 and the PIDs are reset every tick; on 2021.06 with the
+yaw setpoint held, see :meth:`FirmwareController.step`) or the common 4-tuple (x, y, z,
+yaw_deg) with x, y, z and yaw absolute, the position packet's and the high-level commander's
+setpoint without feed-forward. The 4-tuple takes an inlined path (the simulator's hot loop);
+it computes exactly what the general path computes for :func:`~.setpoint.position_setpoint`
 (``test/test_firmware_setpoint_modes.py``).
 
 This module is only the orchestration of ``controllerPid``: every computation is a call into
@@ -86,7 +86,6 @@ PositionTuple = tuple[float, float, float, float]
 
 _ZERO3 = (ZERO, ZERO, ZERO)
 _ABS3 = (True, True, True)
-_DISABLED3 = (False, False, False)
 _ABS = Mode.ABS
 _VELOCITY = Mode.VELOCITY
 _DISABLE = Mode.DISABLE
