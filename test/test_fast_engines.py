@@ -75,6 +75,17 @@ def test_crash_timeout_and_1ms_bags_are_equal(tmp_path, extra, status):
         assert m["compiled"][topic] == msgs, topic
 
 
+@pytest.mark.parametrize("variant", ["2021.06", "2026.08"])
+def test_a_plan_yaw_beyond_180_is_wrapped_alike(tmp_path, variant):
+    """controllerPid capAngles the commanded yaw (a plan's 190° flies as −170°): the kernel
+    takes the reference's wrapped value, and the recorded setpoint keeps the plan's 190."""
+    plan = dataclasses.replace(_short("B"), yaw_deg=190.0)
+    rc, rr, m = _both(tmp_path, plan, "lab4", variant)
+    assert rc == rr  # (2026.08 turns 170° on the way and times out: the same in both)
+    for topic, msgs in m["reference"].items():
+        assert m["compiled"][topic] == msgs, topic
+
+
 def test_1ms_plant_runs_one_firmware_tick_per_plant_tick(tmp_path):
     """At vehicle.dt = 0.001 the setpoints come every 10 plant ticks (100 Hz), from tick 9."""
     rc, _, m = _both(tmp_path, _short("B"), "lab4", None, {"vehicle.dt": 0.001})

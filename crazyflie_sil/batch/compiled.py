@@ -43,7 +43,8 @@ from crazyflie_sil.config import RunConfig
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.firmware import FirmwareController
 from crazyflie_sil.firmware.attitude_controller import AttitudeController
-from crazyflie_sil.firmware.controller import GYRO_LPF_SAMPLE_RATE
+from crazyflie_sil.firmware.cfloat import f32
+from crazyflie_sil.firmware.controller import GYRO_LPF_SAMPLE_RATE, cap_angle
 from crazyflie_sil.firmware.lpf2p import Lpf2p
 from crazyflie_sil.firmware.position_controller import make_position_controller
 from crazyflie_sil.flight.plan import FlightPlan
@@ -272,7 +273,10 @@ class CompiledEngine:
             inv_ixx=inv_ixx, inv_iyy=inv_iyy, inv_izz=inv_izz, jx=jx, jy=jy, jz=jz,
             gravity=body.gravity, drag=body.has_drag, dkx=dkx, dky=dky, dkz=dkz,
             mg=plant.weight, bb_xy=vp.bbox_xy, bb_z=vp.bbox_z,
-            gm_a=gm_a, tol2=plan.tolerance * plan.tolerance, yaw_sp=plan.yaw_deg,
+            gm_a=gm_a, tol2=plan.tolerance * plan.tolerance,
+            # the attitude yaw setpoint as controllerPid makes it from the plan's constant yaw
+            # (float32, capAngle), once for the whole flight
+            yaw_sp=float(cap_angle(f32(plan.yaw_deg))), plan_yaw=plan.yaw_deg,
             max_tick=last_tick(plan.timeout, dt), k_first=timing(dt).first_position_tick,
             deg=_DEG, fw_n=timing(dt).firmware_per_plant,
             rpm_to_rad=RPM_TO_RAD_S, two=2.0)

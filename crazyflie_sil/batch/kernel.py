@@ -233,7 +233,8 @@ class Constants(NamedTuple):
     bb_z: float
     gm_a: float          # SensorNoise
     tol2: float          # Commander / plan
-    yaw_sp: float
+    yaw_sp: float        # controllerPid's attitude yaw setpoint (float32, capAngle'd)
+    plan_yaw: float      # the plan's yaw as the commander sends it (deg)
     max_tick: int
     k_first: int
     deg: float           # 180/π (sim/onboard.py)
@@ -1348,7 +1349,7 @@ def _firmware_tick(B: np.ndarray, BI: np.ndarray, nv: int, nl: int, alive: np.nd
                 _thrust_zero_idle(B, BI, ln, new)
         return
     if has_sp:
-        yaw_sp = _f32(c.yaw_sp)
+        yaw_sp = _f32(c.yaw_sp)  # already capAngle'd (compiled.py)
         for ln in range(nv):
             B[YAW_SP * LN + ln] = yaw_sp
     # position and velocity PIDs on every 10th tick (these always have a setpoint: the
@@ -1415,7 +1416,7 @@ def _record(B: np.ndarray, BI: np.ndarray, T: np.ndarray, row: int, k: int,
         T[row, T_SPX] = B[_SPX * LN + ln]
         T[row, T_SPY] = B[_SPY * LN + ln]
         T[row, T_SPZ] = B[_SPZ * LN + ln]
-        T[row, T_SPYAW] = c.yaw_sp
+        T[row, T_SPYAW] = c.plan_yaw
         vx = _f32(B[_VX_SP * LN + ln])
         vy = _f32(B[_VY_SP * LN + ln])
         if c.new:
