@@ -160,7 +160,8 @@ class HighLevelHook(Protocol):
       holding what the last call returned; 2021.06: the stored streaming setpoint, which the
       high-level commander overwrites only in part); return the struct after the call, or
       ``None`` for "not written" (2026.08: ``false`` — not a 100 Hz step, or planner disabled;
-      2021.06: plan evaluation invalid). ``step`` is the stabilizer step on 2026.08 (the
+      2021.06: plan evaluation invalid); build a new struct rather than rebinding the
+      argument's fields. ``step`` is the stabilizer step on 2026.08 (the
       function rate-gates itself on it) and ``None`` on 2021.06 (no gating: every tick).
     * ``is_stopped()`` — ``crtpCommanderHighLevelIsStopped`` (2021.06's watchdog asks it).
     * ``block(do_block)`` — ``crtpCommanderBlock`` (2026.08: every tick, ``!canFly``; a blocked
@@ -419,7 +420,8 @@ class Commander:
             age = (now - setpoint.timestamp) & _U32
             if age > COMMANDER_WDT_TIMEOUT_SHUTDOWN:
                 if self._enable_hl and self._hl is not None:
-                    written = self._hl.get_setpoint(setpoint, state, now, None)
+                    written = self._hl.get_setpoint(_copy(setpoint, setpoint.timestamp),
+                                                    state, now, None)
                     if written is not None:
                         setpoint = written
                 if not self._enable_hl or self._hl is None or self._hl.is_stopped():

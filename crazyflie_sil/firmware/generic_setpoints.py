@@ -13,29 +13,30 @@ simulated radio gets the setpoint a real Crazyflie would act on.
 
 Packet types (``enum packet_type``; payload after the type byte, little-endian):
 
-======  =====================  ===============================  ==================================
-type    name                   payload                          setpoint (modes absolute/velocity)
-======  =====================  ===============================  ==================================
-0       stop                   —                                null setpoint (motors off)
-1       velocity world legacy  vx vy vz yawrate (4 f32)         x y z vel, yaw vel, rate = −yawrate
-2       z distance legacy      roll pitch yawrate z (4 f32)     z abs, roll pitch abs, yaw vel (−)
-3       CPPM emulation         hdr u8, 4+n u16 channels         roll pitch abs (or rate), yaw vel
-4       altitude hold          roll pitch yawrate vz (4 f32)    z vel, roll pitch abs, yaw vel (−)
-5       hover legacy           vx vy yawrate z (4 f32)          x y vel (body), z abs, yaw vel (−)
-6       full state             9 i16 mm, u32 quat, 3 i16 mrad/s x y z abs, quat abs
-7       position               x y z yaw (4 f32)                x y z abs, yaw abs (deg)
-8       velocity world         as 1                             as 1, rate = +yawrate (2026.08)
-9       z distance             as 2                             as 2, +yawrate (2026.08)
-10      hover                  as 5                             as 5, +yawrate (2026.08)
-11      manual                 roll pitch yawrate f32, u16, u8  roll pitch abs or rate, yaw vel
-======  =====================  ===============================  ==================================
+======  =====================  =================================  ==================================
+type    name                   payload                            setpoint (modes absolute/velocity)
+======  =====================  =================================  ==================================
+0       stop                   —                                  null setpoint (motors off)
+1       velocity world legacy  vx vy vz yawrate (4 f32)           x y z vel, yaw vel (−)
+2       z distance legacy      roll pitch yawrate z (4 f32)       z abs, roll pitch abs, yaw vel (−)
+3       CPPM emulation         hdr u8, 4+n u16 channels           roll pitch abs (or rate), yaw vel
+4       altitude hold          roll pitch yawrate vz (4 f32)      z vel, roll pitch abs, yaw vel (−)
+5       hover legacy           vx vy yawrate z (4 f32)            x y vel (body), z abs, yaw vel (−)
+6       full state             9 i16 mm, u32 quat, 3 i16 mrad/s   x y z abs, quat abs
+7       position               x y z yaw (4 f32)                  x y z abs, yaw abs (deg)
+8       velocity world         as 1                               as 1, +yawrate (2026.08)
+9       z distance             as 2                               as 2, +yawrate (2026.08)
+10      hover                  as 5                               as 5, +yawrate (2026.08)
+11      manual                 roll pitch yawrate f32, u16, u8    roll pitch abs or rate, yaw vel
+======  =====================  =================================  ==================================
 
 Versions: 2021.06 has types 0–7, with the yaw rate of 1, 2, 4, 5 negated on arrival (commit
 f6c0e73, 2018). 2026.08 keeps them (still negated: the old cflib keeps working) and adds 8, 9,
 10 without the negation (firmware PR #1456, cflib PR #516, 2025) and 11 (firmware PR #1470).
 A type the firmware does not know leaves the zeroed setpoint, i.e. it acts as *stop* (type 8 on
 2021.06 does). cflib 0.1.34 picks 1/2/5 with −yawrate when the Crazyflie's CRTP protocol version
-is ≤ 8 (2021.06: 4) and 8/9/10 with +yawrate otherwise (2026.08: 12): both arrive as
+is ≤ 8 (2021.06: 4, guessed — any value ≤ 8 sends the same) and 8/9/10 with +yawrate
+otherwise (2026.08: 12): both arrive as
 ``attitude_rate.yaw = +yawrate`` (deg/s, counter-clockwise positive).
 
 Legacy RPYT (``crtpCommanderRpytDecodeSetpoint``, same in both versions): cflib sends roll,
