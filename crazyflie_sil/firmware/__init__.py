@@ -11,7 +11,16 @@ One module per firmware stage, named after the firmware files they emulate:
   with the sensor driver's 80 Hz gyro low-pass in front;
 * :mod:`.params` — the parameter tree and its defaults per variant (§4);
 * :mod:`.cfloat` — C ``float`` arithmetic: float32 values, ``constrain``, ``sinf``/``cosf``/
-  ``tanf``, the float → integer conversions.
+  ``tanf``, the float → integer conversions;
+* :mod:`.setpoint` — ``setpoint_t`` with its per-axis modes (commander.md §2), which the
+  controller handles mode by mode;
+* :mod:`.commander` — ``commander.c``: setpoint priorities, notify-stop, the watchdog (and
+  2026.08's supervisor watchdog);
+* :mod:`.generic_setpoints` — the streaming packets (``crtp_commander_generic.c``,
+  ``crtp_commander_rpyt.c``) as cflib sends them;
+* :mod:`.high_level_commander`, :mod:`.planner`, :mod:`.pptraj` — takeoff, land, go_to and
+  uploaded polynomial trajectories (``crtp_commander_high_level.c``, ``planner.c``,
+  ``pptraj.c``).
 
 Two firmware tags are emulated, :data:`VARIANTS`: ``"2021.06"`` (the seed-era firmware) and
 ``"2026.08"`` (current). Units are the firmware's own (firmware.md §9): m, m/s, degrees with
