@@ -54,8 +54,14 @@ def _print_summary(result, out=None) -> None:
         txt = f"{t:7.3f} s" if t is not None else "      - "
         print(f"  waypoint {wp['index']} [{pos}] hold {wp['hold']:g} s: {txt}"
               f"  (restarts {wp['restarts']})", file=out)
-    print(f"simulated {result.sim_time:.3f} s in {result.wall_time:.3f} s wall "
-          f"({result.real_time_factor:.1f}x real time)", file=out)
+    if result.wall_time > 0:
+        print(f"simulated {result.sim_time:.3f} s in {result.wall_time:.3f} s wall "
+              f"({result.real_time_factor:.1f}x real time)", file=out)
+    else:  # the flight loop never ran (a node died first)
+        print(f"simulated {result.sim_time:.3f} s (the flight loop did not run)", file=out)
+    log_dir = result.extra.get("log_dir") if result.status != Status.COMPLETE else None
+    if log_dir:
+        print(f"node logs: {log_dir}", file=out)
     if result.bag:
         print(f"bag: {result.bag}", file=out)
 

@@ -327,7 +327,7 @@ def _run_multiprocess(cfg: RunConfig, out: Path | None, params_file: Path, ns: s
                     _wait_ready(procs["plant"], logs / "plant.log", startup_timeout_s, sig)
             if on_started is not None:
                 on_started(procs)
-            _wait(procs, sig, timeout_s)
+            died = _wait(procs, sig, timeout_s)
             interrupted = sig.name
     finally:
         for p in procs.values():
@@ -355,9 +355,26 @@ def _run_multiprocess(cfg: RunConfig, out: Path | None, params_file: Path, ns: s
             f"{_tail(logs / 'plant.log')}")
     commander = reports.get("commander") or {}
     result = _summary(plant.get("end"), commander.get("result"), cfg.vehicle.dt, out, extra)
-    if interrupted:
+    if died is not None:  # the cause, not what the others then missed
+        name, code = died
+        result.status = Status.ABORTED.value
+        result.reason = (f"node {name} {_exit_text(code)} during the flight; its log "
+                         f"({logs / f'{name}.log'}) ends:\n{_tail(logs / f'{name}.log', 6)}")
+        extra["error"] = result.reason
+    elif interrupted:
         result.status, result.reason = Status.INTERRUPTED.value, f"{interrupted} received"
     return result
+
+
+def _exit_text(code: int | None) -> str:
+    """``exited with status 1`` / ``was killed by signal 9 (SIGKILL)``."""
+    if code is not None and code < 0:
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = "?"
+        return f"was killed by signal {-code} ({name})"
+    return f"exited with status {code}"
 
 
 def _signals() -> Any:
@@ -383,13 +400,31 @@ def _wait_ready(plant: subprocess.Popen, log: Path, timeout_s: float, sig: Any) 
         time.sleep(0.01)
 
 
-def _wait(procs: dict[str, subprocess.Popen], sig: Any, timeout_s: float) -> None:
-    """Until every node has exited: the plant ends the run, the others follow it."""
+def _wait(procs: dict[str, subprocess.Popen], sig: Any, timeout_s: float
+          ) -> tuple[str, int] | None:
+    """Until every node has exited: the plant ends the run, the others follow it. A node
+    that dies while the plant still flies (non-zero exit, a signal) stops the run at once —
+    the others are sent SIGTERM, so the recorder closes the bag — and is returned
+    ``(name, returncode)``, to be named as the cause (and not the topic it stopped)."""
     forwarded = False
     plant_done: float | None = None
     grace = 2 * timeout_s + 5.0
+    died: tuple[str, int] | None = None
     while any(p.poll() is None for p in procs.values()):
         now = time.monotonic()
+        if died is None and plant_done is None and not sig.caught:
+            for name, p in procs.items():
+                code = p.poll()
+                if code not in (None, 0) and (name == "plant" or procs["plant"].poll() is None):
+                    died = (name, code)
+                    print(f"crazyflie-sil: node {name} {_exit_text(code)}; stopping the run",
+                          file=sys.stderr, flush=True)
+                    for q in procs.values():
+                        if q.poll() is None:
+                            q.send_signal(signal.SIGTERM)
+                    forwarded = True
+                    plant_done = now
+                    break
         if sig.caught and not forwarded:
             forwarded = True
             for p in procs.values():
@@ -406,5 +441,6 @@ def _wait(procs: dict[str, subprocess.Popen], sig: Any, timeout_s: float) -> Non
             deadline = time.monotonic() + 3.0
             while time.monotonic() < deadline and any(p.poll() is None for p in procs.values()):
                 time.sleep(0.02)
-            return
+            return died
         time.sleep(0.02)
+    return died
