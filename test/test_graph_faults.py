@@ -89,6 +89,7 @@ plan = load_plan("A")
 r = run_graph(load_config("lab4", None, 0, None, plan.gains), plan, Path(sys.argv[1]),
               real_time_factor=1.0, domain_id=int(sys.argv[2]), log_dir=Path(sys.argv[3]))
 print("RESULT", r.status, r.reason, flush=True)
+print("WAYPOINTS", len(r.waypoints), flush=True)
 """
 
 
@@ -107,6 +108,7 @@ def test_sigterm_to_the_launcher_closes_the_bag(tmp_path):
                 launcher.kill()
     assert launcher.returncode == 0
     assert "RESULT interrupted SIGTERM received" in out
+    assert "WAYPOINTS 5" in out  # the table of what was flown survives (issue 12, item 8)
     records = read_run_records(bag)
     assert [r.phase for r in records] == ["start", "end"]
     assert yaml.safe_load(records[1].result_yaml)["status"] == "interrupted"
@@ -212,3 +214,27 @@ def test_child_environment_keeps_dds_on_loopback_unless_asked():
     assert system.get("FASTDDS_DEFAULT_PROFILES_FILE") == \
         os.environ.get("FASTDDS_DEFAULT_PROFILES_FILE")
     assert system.get("ROS_DOMAIN_ID") == os.environ.get("ROS_DOMAIN_ID")
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_interrupted_fly_keeps_its_results_and_exit_code(tmp_path, sig, code):
+    """fly on the graph, stopped by a signal: exit 130/143 as documented, the waypoint table
+    printed and in summary.json (issue 12, item 8)."""
+    import json
+
+    out = tmp_path / "run"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, "-m", "crazyflie_sil.cli", "fly", "--plan", "A",
+                             "--inprocess", "--real-time-factor", "1", "--no-report",
+                             "--out", str(out)], env=env, stdout=subprocess.PIPE, text=True)
+    try:
+        _wait_for_data(out / "bag")
+        proc.send_signal(sig)
+        text, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == code, text
+    assert "status: interrupted" in text and "waypoint 5" in text
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and len(summary["waypoints"]) == 5

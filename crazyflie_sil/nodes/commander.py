@@ -105,8 +105,14 @@ class CommanderNode(SimNode):
                       f"{limit:g} s (wall clock): is the plant or the sensors node gone?")
 
     def report(self) -> dict[str, Any]:
+        """The node's report; if the run was stopped before the flight ended (a signal, the
+        launcher stopping the graph), the waypoints flown so far (``partial``), so that an
+        interrupted run still prints and records its table."""
         out = super().report()
-        out["result"] = self.result
+        if self.result is None and self.commander.records:
+            out["result"] = {**self.commander.summary(), "reason": "", "partial": True}
+        else:
+            out["result"] = self.result
         return out
 
 
