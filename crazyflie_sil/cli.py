@@ -47,7 +47,13 @@ def _print_summary(result, out=None) -> None:
     ft = result.flight_time
     print(f"status: {result.status}" + (f" ({result.reason})" if result.reason else ""),
           file=out)
-    print(f"flight time: {ft:.3f} s" if ft is not None else "flight time: -", file=out)
+    if ft is not None and result.status == Status.COMPLETE:
+        print(f"flight time: {ft:.3f} s", file=out)
+    elif ft is not None:  # a flight time is the plan's, flown to its end; this one was not
+        print(f"flight time: - (ended {result.status} {ft:.3f} s after the first setpoint)",
+              file=out)
+    else:
+        print("flight time: -", file=out)
     for wp in result.waypoints:
         t = wp["time"]
         pos = ", ".join(f"{v:g}" for v in wp["position"])
