@@ -94,3 +94,48 @@ def test_tune_plan_a_finds_faster_gains_on_every_seed(tmp_path, capsys):
         assert t_before is not None
     assert (out / "best" / "bag" / "metadata.yaml").is_file()
     assert result["bag_summary_equals_batch"] is True
+
+
+@pytest.mark.parametrize("argv", [
+    ["sweep", "--grid", "posCtlPid.xKp=1:3:3", "--seeds", "0-100000000"],
+    ["sweep", "--grid", "posCtlPid.xKp=1:3:1000", "posCtlPid.yKp=1:3:1000"],
+    ["tune", "--params", "posCtlPid.xKp", "--seeds", "100000"],
+    ["sweep", "--grid", "posCtlPid.xKp=1:3:30", "--max-flights", "10"],
+])
+def test_unbounded_work_is_refused_before_anything_flies(tmp_path, capsys, argv):
+    """A mistyped range must not start 10⁸ flights (issue 12, item 10): refused at once,
+    with the count and the way to ask for it."""
+    from crazyflie_sil.cli import main
+
+    assert main([*argv, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "--max-flights" in err and "flights" in err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.slow
+def test_sigterm_stops_a_sweep_keeping_the_flights_flown(tmp_path):
+    """sweep.csv is written batch by batch: a SIGTERM leaves every flight flown in it."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "sw"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "crazyflie_sil.cli", "sweep", "--plan", "B", "--grid",
+         "posCtlPid.xKp=1.5:3.5:6200", "--best", "0", "--out", str(out)],
+        stderr=subprocess.PIPE, text=True, env=dict(os.environ))
+    csv_path = out / "sweep.csv"
+    deadline = time.monotonic() + 300
+    while not (csv_path.is_file() and csv_path.read_text().count("\n") > 1):
+        assert proc.poll() is None, proc.communicate()[1]
+        assert time.monotonic() < deadline
+        time.sleep(0.05)  # polling the file: the first batch is in
+    proc.send_signal(signal.SIGTERM)
+    err = proc.communicate(timeout=300)[1]
+    assert proc.returncode == 143, err
+    rows = list(csv.reader(csv_path.open()))
+    assert 2048 <= len(rows) - 1 < 6200  # whole batches, not all of them
+    assert "SIGTERM received" in err

@@ -13,6 +13,7 @@ from crazyflie_sil.config import RunConfig, load_config, parse_overrides
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.flight.plan import FlightPlan, load_plan
 from crazyflie_sil.sim.fast import RunResult, run_fast
+from crazyflie_sil.tuning.spec import MAX_FLIGHTS
 
 __all__ = ["add_common_args", "load_setup", "record_flight", "run_dir", "write_json"]
 
@@ -32,6 +33,8 @@ def add_common_args(p: argparse.ArgumentParser) -> None:
                    "parameters), as in `fly --set` (repeatable)")
     p.add_argument("--out", type=Path, default=None,
                    help="output directory (default runs/<date-time>_<command>_<plan>/)")
+    p.add_argument("--max-flights", type=int, default=MAX_FLIGHTS, metavar="N",
+                   help=f"refuse to start more flights than this (default {MAX_FLIGHTS:,})")
     p.add_argument("--workers", type=int, default=None,
                    help="threads flying the batch (default: one per core)")
 
@@ -72,3 +75,26 @@ def record_flight(args: argparse.Namespace, overrides: dict[str, Any], plan: Fli
 
 def write_json(path: Path, data: Any) -> None:
     path.write_text(json.dumps(data, indent=2) + "\n")
+
+
+DRONE_S_PER_S_PER_CORE = 4500.0
+"""The batch's throughput per core, rounded down from bench/bench_batch.py (plan A, N = 1024:
+9,000-10,000 drone-s/s on 2 cores): for the estimate printed before a sweep or tune."""
+
+
+def estimate_text(n_flights: int, max_sim_s: float) -> str:
+    """"up to about 3 min" for ``n_flights`` of at most ``max_sim_s`` simulated seconds."""
+    import os
+
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        cores = os.cpu_count() or 1
+    wall = n_flights * max_sim_s / (DRONE_S_PER_S_PER_CORE * cores)
+    if wall < 120:
+        when = f"{wall:.0f} s"
+    elif wall < 7200:
+        when = f"{wall / 60:.0f} min"
+    else:
+        when = f"{wall / 3600:.1f} h"
+    return f"up to about {when} on {cores} core(s)"

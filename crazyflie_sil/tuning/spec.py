@@ -130,8 +130,40 @@ def _integer_params(variant: str) -> set[str]:
             if n.endswith(("thrustBase", "thrustMin", "idleThrust"))}
 
 
-def parse_seeds(text: str) -> list[int]:
-    """``"0,1,5-7"`` → [0, 1, 5, 6, 7]: seeds and inclusive ranges."""
+MAX_FLIGHTS = 100_000
+"""Flights a sweep or tune starts without ``--max-flights`` (a mistyped range like
+``--seeds 0-100000000`` would otherwise start 10⁸ flights)."""
+
+
+def check_flight_count(n: int, limit: int, what: str) -> None:
+    """Refuse ``n`` flights above ``limit`` with the way to ask for them anyway."""
+    if n > limit:
+        raise ConfigError("--max-flights", f"{what} = {n:,} flights, more than {limit:,}; "
+                          f"pass --max-flights {n} to fly them")
+
+
+def count_seeds(text: str) -> int:
+    """How many seeds ``--seeds`` names, without listing them (ranges counted)."""
+    n = 0
+    for part in str(text).split(","):
+        part = part.strip()
+        if "-" in part:
+            lo, _, hi = part.partition("-")
+            try:
+                n += max(int(hi) - int(lo) + 1, 0)
+            except ValueError:
+                n += 1  # parse_seeds names the bad part
+        elif part:
+            n += 1
+    return n
+
+
+def parse_seeds(text: str, limit: int | None = None) -> list[int]:
+    """``"0,1,5-7"`` → [0, 1, 5, 6, 7]: seeds and inclusive ranges (at most ``limit``,
+    counted before any list is made)."""
+    if limit is not None and count_seeds(text) > limit:
+        raise ConfigError("--seeds", f"{count_seeds(text):,} seeds, more than the "
+                          f"{limit:,} flights allowed (--max-flights)")
     seeds: list[int] = []
     for part in str(text).split(","):
         part = part.strip()

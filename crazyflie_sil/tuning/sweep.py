@@ -18,8 +18,9 @@ from __future__ import annotations
 
 import argparse
 import csv
+import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -27,11 +28,28 @@ import numpy as np
 
 from crazyflie_sil.batch import run_batch
 from crazyflie_sil.errors import ConfigError
+from crazyflie_sil.interrupts import Interrupted, catch_interrupts, check
 
-from .common import SUMMARY_KEYS, add_common_args, load_setup, record_flight, run_dir, write_json
+from .common import (
+    SUMMARY_KEYS,
+    add_common_args,
+    estimate_text,
+    load_setup,
+    record_flight,
+    run_dir,
+    write_json,
+)
 from .objective import FAIL_COST, CandidateScore, score
 from .progress import ProgressBar
-from .spec import GridSpec, grid_points, parse_grid, parse_seeds, random_points
+from .spec import (
+    GridSpec,
+    check_flight_count,
+    count_seeds,
+    grid_points,
+    parse_grid,
+    parse_seeds,
+    random_points,
+)
 
 __all__ = ["add_sweep_parser", "cmd_sweep", "plot_sweep"]
 
@@ -67,6 +85,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     cfg, plan, overrides = load_setup(args)
     variant = cfg.firmware_variant
     specs = parse_grid(args.grid, variant, allow_no_count=args.random is not None)
+    if args.max_flights < 1:
+        raise ConfigError("--max-flights", f"must be >= 1, got {args.max_flights}")
+    n_points = args.random if args.random is not None else math.prod(
+        sp.count for sp in specs)
+    check_flight_count(n_points * count_seeds(args.seeds), args.max_flights,
+                       f"{n_points:,} points x {count_seeds(args.seeds):,} seeds")
     seeds = parse_seeds(args.seeds)
     if args.best < 0:
         raise ConfigError("--best", f"must be >= 0, got {args.best}")
@@ -76,25 +100,38 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     params = [p for p in points for _ in seeds]
     flight_seeds = [s for _ in points for s in seeds]
     print(f"sweep: plan {plan.name}, profile {cfg.profile}, firmware {variant}: "
-          f"{len(points)} points x {len(seeds)} seeds = {len(params)} flights",
+          f"{len(points)} points x {len(seeds)} seeds = {len(params)} flights, at most "
+          f"{plan.timeout:g} s simulated each: {estimate_text(len(params), plan.timeout)}",
           file=sys.stderr)
+    names = [s.name for s in specs]
     summaries: list[dict[str, Any]] = []
     bar = ProgressBar("sweep", dt=cfg.vehicle.dt)
     done_before = 0
-    for lo in range(0, len(params), BATCH_FLIGHTS):
-        hi = min(lo + BATCH_FLIGHTS, len(params))
+    with catch_interrupts(exiting=True), (out / "sweep.csv").open("w", newline="") as fh:
+        flights = _flights_writer(fh, names, len(plan.waypoints))
+        try:
+            for lo in range(0, len(params), BATCH_FLIGHTS):
+                hi = min(lo + BATCH_FLIGHTS, len(params))
 
-        def progress(done: int, total: int, tick: int, _base: int = done_before) -> None:
-            bar(_base + done, len(params), tick)
+                def progress(done: int, total: int, tick: int,
+                             _base: int = done_before) -> None:
+                    bar(_base + done, len(params), tick)
 
-        summaries += run_batch(cfg, plan, params[lo:hi], flight_seeds[lo:hi],
-                               workers=args.workers, progress=progress)
-        done_before = hi
+                batch = run_batch(cfg, plan, params[lo:hi], flight_seeds[lo:hi],
+                                  workers=args.workers, progress=progress)
+                summaries += batch
+                flights(batch)  # streamed: a stopped sweep keeps every flight flown
+                fh.flush()
+                done_before = hi
+                check()  # a signal stops the sweep between two batches
+        except Interrupted as exc:
+            bar.close()
+            print(f"sweep: {exc.signame} received: {len(summaries)} of {len(params)} "
+                  f"flights flown, in {out / 'sweep.csv'}", file=sys.stderr)
+            return exc.exit_code
     bar.close()
     k = len(seeds)
     scores = [score(summaries[i * k:(i + 1) * k], args.robust) for i in range(len(points))]
-    names = [s.name for s in specs]
-    _write_flights(out / "sweep.csv", names, summaries, len(plan.waypoints))
     _write_points(out / "points.csv", names, points, scores)
     plot_sweep(out / "sweep.png", specs, points, scores, grid=args.random is None,
                title=f"plan {plan.name}, {cfg.profile}, firmware {variant}, "
@@ -128,19 +165,22 @@ def _print_best(names: Sequence[str], best: list[dict[str, Any]]) -> None:
         print(f"  best {b['rank']}: {gains}: {cost}  (bag {b['bag']})")
 
 
-def _write_flights(path: Path, names: Sequence[str], summaries: Sequence[dict[str, Any]],
-                   n_wp: int) -> None:
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow([*names, "seed", "status", "flight_time_s", "max_overshoot_m",
-                    *(f"overshoot_wp{i + 1}_m" for i in range(n_wp)), "max_tilt_deg",
-                    "restarts", "ticks", "crash_reason"])
+def _flights_writer(fh: Any, names: Sequence[str], n_wp: int
+                    ) -> Callable[[Sequence[dict[str, Any]]], None]:
+    """Write sweep.csv's header to ``fh``; return the function that appends flights."""
+    w = csv.writer(fh)
+    w.writerow([*names, "seed", "status", "flight_time_s", "max_overshoot_m",
+                *(f"overshoot_wp{i + 1}_m" for i in range(n_wp)), "max_tilt_deg",
+                "restarts", "ticks", "crash_reason"])
+
+    def write(summaries: Sequence[dict[str, Any]]) -> None:
         for s in summaries:
             w.writerow([*(s["params"][n] for n in names), s["seed"], s["status"],
                         "" if s["flight_time"] is None else s["flight_time"],
                         s["max_overshoot"], *s["overshoot"], s["max_tilt_deg"],
                         sum(wp["restarts"] for wp in s["waypoints"]), s["ticks"],
                         s["crash_reason"] or ""])
+    return write
 
 
 def _write_points(path: Path, names: Sequence[str], points: Sequence[dict[str, float]],

@@ -37,11 +37,20 @@ from crazyflie_sil.batch import flight_params, run_batch
 from crazyflie_sil.config import RunConfig
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.flight.plan import FlightPlan
+from crazyflie_sil.interrupts import Interrupted, catch_interrupts, check
 
-from .common import SUMMARY_KEYS, add_common_args, load_setup, record_flight, run_dir, write_json
+from .common import (
+    SUMMARY_KEYS,
+    add_common_args,
+    estimate_text,
+    load_setup,
+    record_flight,
+    run_dir,
+    write_json,
+)
 from .objective import FAIL_COST, CandidateScore, score
 from .progress import ProgressBar
-from .spec import parse_bounds, parse_params
+from .spec import check_flight_count, parse_bounds, parse_params
 
 __all__ = ["DEFAULT_PARAMS", "Tuner", "add_tune_parser", "cflib_lines", "cmd_tune",
            "default_bounds", "initial_population"]
@@ -148,6 +157,7 @@ class Tuner:
             bar.close()
             self.flights += len(params)
             self.batches += 1
+            check()  # a signal stops the tuning between two batches
             k = len(self.seeds)
             new = {key: score(summaries[i * k:(i + 1) * k], self.robust)
                    for i, key in enumerate(todo)}
@@ -233,12 +243,40 @@ def cmd_tune(args: argparse.Namespace) -> int:
     for n, v in zip(names, x0, strict=True):
         lo, hi = bounds_given.get(n, default_bounds(n, v))
         bounds.append((min(lo, v), max(hi, v)))
+    d = len(names)
+    population = args.population or max(12, 6 * d)
+    size = max(1, math.ceil(population / d)) * d  # the initial population, then per generation
+    if args.max_flights < 1:
+        raise ConfigError("--max-flights", f"must be >= 1, got {args.max_flights}")
+    n_max = args.seeds * (2 + size * (args.generations + 1) + args.polish)
+    check_flight_count(n_max, args.max_flights, f"up to {args.seeds:,} seeds x (baseline + "
+                       f"{size} candidates x {args.generations + 1} batches + "
+                       f"{args.polish} polish steps + the check)")
     seeds = list(range(args.seeds))
     out = run_dir(args, "tune", "tune.json")
     print(f"tune: plan {plan.name}, profile {cfg.profile}, firmware {variant}; "
-          f"{len(names)} parameters, {len(seeds)} seeds, cost = {args.robust} flight time",
+          f"{len(names)} parameters, {len(seeds)} seeds, cost = {args.robust} flight time; "
+          f"at most {n_max:,} flights: {estimate_text(n_max, plan.timeout)}",
           file=sys.stderr)
     tuner = Tuner(cfg, plan, names, seeds, args.robust, args.workers)
+    with catch_interrupts(exiting=True):
+        try:
+            return _tune(args, cfg, plan, overrides, names, x0, bounds, seeds, out, tuner,
+                         variant, size)
+        except Interrupted as exc:
+            best = tuner.best
+            text = ("none yet" if best is None else
+                    f"cost {best[0]:.3f} s with " + ", ".join(
+                        f"{n}={v:.4g}" for n, v in best[1].items()))
+            print(f"tune: {exc.signame} received after {tuner.flights} flights; best so far: "
+                  f"{text}", file=sys.stderr)
+            return exc.exit_code
+
+
+def _tune(args: argparse.Namespace, cfg: Any, plan: Any, overrides: dict[str, Any],
+          names: list[str], x0: list[float], bounds: list[tuple[float, float]],
+          seeds: list[int], out: Any, tuner: Tuner, variant: str, size: int) -> int:
+    """Steps 1-4 of the module docstring (a signal stops them between two batches)."""
 
     # 1. baseline on the full plan
     before = tuner.evaluate([x0], plan=plan, label="baseline")[0]
@@ -256,8 +294,6 @@ def cmd_tune(args: argparse.Namespace) -> int:
     # 2. differential evolution, one batch per generation
     from scipy.optimize import differential_evolution, minimize
 
-    d = len(names)
-    population = args.population or max(12, 6 * d)
     generation = [0]
 
     def batch_cost(xt: np.ndarray) -> np.ndarray:
@@ -267,7 +303,6 @@ def cmd_tune(args: argparse.Namespace) -> int:
         return np.array([s.cost for s in tuner.evaluate(list(xs), label=label)])
 
     # the initial population is one batch, then one batch per generation
-    size = max(1, math.ceil(population / d)) * d
     differential_evolution(
         batch_cost, bounds, init=initial_population(x0, bounds, size, args.rng_seed),
         maxiter=args.generations, polish=False, vectorized=True, updating="deferred",
