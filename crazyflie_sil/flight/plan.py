@@ -17,6 +17,7 @@ import yaml
 
 from crazyflie_sil import yamlio
 from crazyflie_sil.errors import ConfigError
+from crazyflie_sil.flight.sequence import SequencePlan, sequence_plan_from_dict
 from crazyflie_sil.paths import plan_path
 
 BUILTIN_PLANS = ("A", "B")
@@ -129,8 +130,11 @@ def plan_from_dict(data: Any, source: str = "<plan>",
     )
 
 
-def load_plan(spec: str | Path, bbox_xy: float = 10.0, bbox_z: float = 10.0) -> FlightPlan:
-    """Load ``A``, ``B`` (the report's plans) or a path to a user's plan YAML."""
+def load_plan(spec: str | Path, bbox_xy: float = 10.0,
+              bbox_z: float = 10.0) -> FlightPlan | SequencePlan:
+    """Load ``A``, ``B`` (the report's plans) or a path to a user's plan YAML: a waypoint
+    plan (:class:`FlightPlan`), or a sequence plan (a ``sequence:`` key,
+    :class:`~crazyflie_sil.flight.sequence.SequencePlan`)."""
     path = plan_path(str(spec)) if str(spec).upper() in BUILTIN_PLANS else Path(spec)
     if not path.is_file():
         raise ConfigError("plan", f"no such plan file: {path} (use A, B or a YAML path)")
@@ -142,4 +146,6 @@ def load_plan(spec: str | Path, bbox_xy: float = 10.0, bbox_z: float = 10.0) -> 
         raise ConfigError("plan", f"not a UTF-8 text file ({exc.reason})", str(path)) from exc
     except OSError as exc:
         raise ConfigError("plan", f"cannot read: {exc.strerror or exc}", str(path)) from exc
+    if isinstance(data, dict) and "sequence" in data:
+        return sequence_plan_from_dict(data, str(path), bbox_xy, bbox_z)
     return plan_from_dict(data, str(path), bbox_xy, bbox_z)
