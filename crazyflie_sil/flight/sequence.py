@@ -836,6 +836,8 @@ def end_time(plan: SequencePlan, tick: float = DEFAULT_TICK) -> float:
 def flight_time(plan: SequencePlan, tick: float = DEFAULT_TICK) -> float:
     """From the first command to :func:`end_time` (s), exactly."""
     tl = _timeline(plan, tick)
+    if not tl.commands:
+        raise ConfigError("sequence", "sends no command (only waits)", plan.source)
     return float((tl.end - tl.commands[0][0]) * tl.period)
 
 
