@@ -369,6 +369,8 @@ BAD = [
     (_set([S, 0, "takeoff", "yaw"], "north"), "sequence[0].takeoff.yaw", "number"),
     (_set([S, 4, "setpoints", "type"], "hovr"), "sequence[4].setpoints.type",
      "did you mean hover"),
+    (_set([S, 4, "setpoints", "type"], ["hover"]), "sequence[4].setpoints.type",
+     "unknown setpoint type"),
     (_set([S, 4, "setpoints", "rate"], 0), "sequence[4].setpoints.rate", "> 0"),
     (_set([S, 4, "setpoints", "rate"], 150), "sequence[4].setpoints.rate", "command tick"),
     (_set([S, 4, "setpoints", "values"], [0.2, 0.0, 1.0]), "sequence[4].setpoints.values",

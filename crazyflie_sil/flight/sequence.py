@@ -21,7 +21,8 @@ sequence plan is that script as data::
 Steps (``STEP_KINDS``; fields in brackets are optional, with their default):
 
 * ``takeoff`` / ``land``: height (m, absolute), duration (s) [yaw: null (rad; null = keep
-  the current yaw), group_mask: 0] — wait ``duration``.
+  the current yaw), group_mask: 0] — wait ``duration``
+  (takeoff height > 0, land height >= 0).
 * ``go_to``: position [x, y, z] (m), duration (s) [yaw: 0.0 (rad), relative: false,
   linear: false, group_mask: 0] — waits ``duration``.
 * ``wait``: seconds (``wait: 3.0`` or ``wait: {seconds: 3.0}``) — sends nothing.
@@ -52,9 +53,12 @@ binary 0.0700000000000000067): a moment at *s* seconds after its step's start is
 first tick at or after it, ``ceil(s / tick)`` — so a step never starts before the previous
 one is done — where *s* within a millionth of a tick past a tick counts as that tick. The
 reported time of tick *k* is the float nearest to ``k × tick`` (``k/100`` for 0.01 s), i.e.
-the same float as ``10k / 1000`` on the 1 kHz stabilizer clock. Commands on the same tick
-are sent in list order. The plan is complete at :func:`end_time` (the last step done); it
-must be before ``timeout`` (checked when loading, at the default tick).
+the same float as ``10k / 1000`` on the 1 kHz stabilizer clock; t = 0 is the plan's start
+(the first step's), a caller flying it later adds its own offset. Commands on the same tick
+are sent in list order. A stream's number of sends is ``ceil(duration × rate)`` by the same
+rule, and a stream faster than the tick is refused (two sends would share a tick). The plan
+is complete at :func:`end_time` (the last step done); that must be before ``timeout``. Both
+are checked when loading, at the default tick, and again by the player at its tick.
 
 Everything is validated before flying, with a :class:`~crazyflie_sil.errors.ConfigError`
 naming the field (``sequence[3].go_to.duration: must be > 0, got 0``), unknown step kinds
@@ -230,18 +234,18 @@ Event = tuple[Fraction, str, dict[str, Any]]
 
 
 @dataclass(frozen=True)
-class Takeoff:
-    """cflib ``takeoff(absolute_height_m, duration_s, group_mask, yaw)``; waits ``duration``."""
+class _Vertical:
+    """What takeoff and land share: the same fields, commands and wait."""
 
     height: float
     duration: float
     yaw: float | None = None
     group_mask: int = 0
-    KIND: ClassVar[str] = "takeoff"
+    KIND: ClassVar[str] = ""
     FIELDS: ClassVar[tuple[str, ...]] = ("height", "duration", "yaw", "group_mask")
 
     @classmethod
-    def parse(cls, raw: Any, where: str, ctx: _Ctx) -> Takeoff:
+    def parse(cls, raw: Any, where: str, ctx: _Ctx) -> _Vertical:
         f = _Fields(raw, where, cls.FIELDS, ctx)
         height = f.real("height", positive=cls.KIND == "takeoff",
                         minimum=0.0 if cls.KIND == "land" else None)
@@ -265,8 +269,17 @@ class Takeoff:
 
 
 @dataclass(frozen=True)
-class Land(Takeoff):
-    """cflib ``land(absolute_height_m, duration_s, group_mask, yaw)``; waits ``duration``."""
+class Takeoff(_Vertical):
+    """cflib ``takeoff(absolute_height_m, duration_s, group_mask, yaw)``; waits ``duration``.
+    Height > 0; yaw ``None`` keeps the current yaw."""
+
+    KIND: ClassVar[str] = "takeoff"
+
+
+@dataclass(frozen=True)
+class Land(_Vertical):
+    """cflib ``land(absolute_height_m, duration_s, group_mask, yaw)``; waits ``duration``.
+    Height >= 0; yaw ``None`` keeps the current yaw."""
 
     KIND: ClassVar[str] = "land"
 
@@ -581,7 +594,7 @@ class Setpoints:
         f = _Fields(raw, where, cls.FIELDS, ctx)
         kind = f.get("type")
         kind = _SETPOINT_ALIASES.get(kind, kind) if isinstance(kind, str) else kind
-        if kind not in SETPOINT_TYPES:
+        if not isinstance(kind, str) or kind not in SETPOINT_TYPES:
             known = sorted([*SETPOINT_TYPES, *_SETPOINT_ALIASES])
             raise ConfigError(f.path("type"), f"unknown setpoint type {kind!r}"
                               + _did_you_mean(str(kind), known), ctx.source)
