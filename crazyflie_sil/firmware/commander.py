@@ -360,6 +360,13 @@ class Commander:
         """``commanderGetActivePriority()``."""
         return self._priority
 
+    @property
+    def stored_setpoint(self) -> Setpoint:
+        """The setpoint in the slot (``setpointQueue``) as last stored, before any watchdog:
+        read-only. A new object each time the slot is written, so a caller can tell by
+        identity whether a tick replaced it (the stabilizer's telemetry does)."""
+        return self._stored
+
     def priority(self, name: str) -> int:
         """The value of priority ``name`` ("DISABLE", "HIGHLEVEL", "CRTP", "EXTRX", …) in this
         variant's ``commander.h``."""
