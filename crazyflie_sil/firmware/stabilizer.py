@@ -63,7 +63,8 @@ or ignores — a takeoff when not IDLE, anything while the supervisor blocks the
 commander (EBUSY), a group mask that is not ours, an undefined trajectory, an upload past the
 4096-byte memory, a trajectory id past the definitions — is logged as refused with the reason
 and the method returns ``False``. The event log (:meth:`Stabilizer.drain_events`) holds every
-command with its time, name, whether it was accepted and a reason or note.
+command with its time, name, whether it was accepted and a reason or note (a bad ``now_ms``
+itself raises without an entry: the entry would have no time).
 
 * Streaming setpoints are encoded as cflib 0.1.34 sends them to this firmware (its protocol
   version, :data:`~.generic_setpoints.FIRMWARE_PROTOCOL_VERSION`), decoded by the firmware's
