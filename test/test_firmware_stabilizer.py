@@ -605,6 +605,10 @@ def test_trajectory_memory_and_id_limits_are_refused(variant: str) -> None:
     assert stab.planner.state == PlannerState.IDLE
     assert stab.start_trajectory(n_ids - 1, now_ms=0)
     assert stab.planner.state == PlannerState.FLYING
+    # every upload writes at offset 0 (cflib): the earlier trajectory's pieces are overwritten
+    assert stab.upload_trajectory(1, [[2.0] + [0.0] * 32], now_ms=0)
+    assert stab.drain_events()[-1].reason == (f"offset 0 is shared with trajectory {n_ids - 1}:"
+                                              " their pieces are overwritten")
     if variant == "2021.06":
         # ids 10…30 exist only since 2024
         assert not stab.upload_trajectory(12, [piece], now_ms=0)

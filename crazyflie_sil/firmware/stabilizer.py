@@ -106,9 +106,9 @@ import inspect
 import math
 import numbers
 import struct
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, TypeVar
 
 import numpy as np
 
@@ -165,6 +165,7 @@ _MOTORS_OFF = (0, 0, 0, 0)
 _ZERO3 = (0.0, 0.0, 0.0)
 _PIECE_DURATION = 0
 """Index of the duration in a piece of the sequence plan (cflib's CSV order)."""
+_T = TypeVar("_T")
 
 
 def hl_time(now_ms: int) -> np.float32:
@@ -618,7 +619,7 @@ class Stabilizer:
         self._events.append(CommandEvent(now, name, accepted, reason))
         return accepted
 
-    def _checked(self, name: str, now: int, check):  # type: ignore[no-untyped-def]
+    def _checked(self, name: str, now: int, check: Callable[[], _T]) -> _T:
         """Run the argument checks; a ValueError is logged as a refusal, then raised."""
         try:
             return check()
@@ -789,7 +790,13 @@ class Stabilizer:
                              f"definitions of firmware {self._variant} (0…{self._n_defs - 1}):"
                              f" define_trajectory answers ENOEXEC (the memory was written)")
         self._hl.define_trajectory(tid, 0, n)
-        return self._log(now, name, True)
+        shared = [i for i in range(self._n_defs)
+                  if i != tid and self._hl.is_trajectory_defined(i)]
+        note = ""
+        if shared:
+            note = (f"offset 0 is shared with trajectory {', '.join(map(str, shared))}: "
+                    "their pieces are overwritten")
+        return self._log(now, name, True, note)
 
     def start_trajectory(self, trajectory_id: int, time_scale: float = 1.0,
                          relative: bool = False, reversed: bool = False, group_mask: int = 0,
@@ -801,7 +808,7 @@ class Stabilizer:
         name = "start_trajectory"
         now = self._now(name, now_ms)
 
-        def check():  # type: ignore[no-untyped-def]
+        def check() -> tuple[int, float, bool, bool, int, bool]:
             values = (_uint("trajectory_id", trajectory_id, 8),
                       _positive("time_scale", time_scale), _flag("relative", relative),
                       _flag("reversed", reversed), _uint("group_mask", group_mask, 8),
