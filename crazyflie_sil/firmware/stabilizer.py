@@ -52,8 +52,12 @@ clock is read anywhere:
 DISABLE; > 2000 ms the high-level commander, evaluated at every tick with no rate gate, if
 ``commander.enHighLevel`` and it is not stopped, else the null setpoint), then steps 6 and 7
 without a supervisor (motors always allowed; the emergency-stop timeout is not modelled).
-Steps 1–5 are :meth:`~.commander.Commander.tick`; steps 2's high-level call goes through
-:class:`HighLevelAdapter`.
+Steps 1–5 are :meth:`~.commander.Commander.tick`; step 2's high-level call goes through
+:class:`HighLevelAdapter`. Two consequences worth knowing: on 2021.06 the boot setpoint is the
+null setpoint stamped 0, so the high-level commander reaches the controller only from tick 2001
+(a takeoff sent earlier flies from there, its plan already under way); and the controller's
+stages run on even ticks (attitude, 500 Hz) and ticks divisible by 10 (position), so a new
+setpoint's thrust reaches the motors at the next such tick, not necessarily at once.
 
 **Commands** (one method each, named and parametrised as cflib's, plus keyword ``now_ms``):
 a malformed argument — one cflib could not pack, or a value the firmware would misbehave on
@@ -72,12 +76,15 @@ itself raises without an entry: the entry would have no time).
   ``commanderSetSetpoint(&sp, CRTP)``; *notify setpoint stop* goes to the commander
   (2026.08 ``commanderRelaxPriority``, 2021.06 ``commanderNotifySetpointsStop``).
 * High-level commands go to the high-level commander at ``hl_time(now_ms)``. cflib's
-  ``yaw=None`` is ``useCurrentYaw``. On 2021.06 (protocol 4 < 8) cflib sends ``go_to``'s
-  *linear* flag nowhere (it warns and sends the old GO_TO): a linear go_to is a smooth one.
+  ``yaw=None`` is ``useCurrentYaw`` (the default here is ``None``, as ``COMMANDS.md`` has it;
+  cflib's own default is 0.0). On 2021.06 (protocol 4 < 8) cflib cannot send ``go_to``'s
+  *linear* flag (it warns and sends the old GO_TO): a linear go_to is a smooth one there.
 * ``upload_trajectory`` is cflib's trajectory-memory write of the pieces at offset 0 (x[8] y[8]
   z[8] yaw[8] duration, float32) followed by ``define_trajectory(id, 0, len(pieces))``; cflib
-  does not define the trajectory when the write fails. Every upload writes at offset 0, so a
-  later upload overwrites the pieces of every trajectory defined before (as on the vehicle).
+  does not define the trajectory when the write fails. A write past the memory is refused as a
+  whole (the vehicle would store the write packets that fit before the first that does not:
+  not modelled). Every upload writes at offset 0, so a later upload overwrites the pieces of
+  every trajectory defined before (as on the vehicle; the event's note names them).
   Trajectory ids: 31 on 2026.08, 10 on 2021.06 (``NUM_TRAJECTORY_DEFINITIONS`` was 10 until
   firmware PR #1394, 2024).
 
