@@ -12,11 +12,44 @@ Two engines fly it, with equal streams (tested with ``==``):
   Python. Every published value is appended to a :class:`TickLog`.
 
 ``"auto"`` takes the kernel, or says once why not and flies the reference.
+
+A :class:`~crazyflie_sil.flight.sequence.SequencePlan` (the ground station's commands) flies
+on the reference core only, in :func:`_run_sequence` (the kernel does not fly sequence plans
+yet; ``"auto"``/``"compiled"`` say so once and fly the reference). Its loop is the same plant
+→ sensors → firmware → plant order, with the whole firmware stabilizer
+(:class:`~crazyflie_sil.sim.onboard.OnboardStabilizer`) instead of the waypoint commander and
+the controller, and a ground station that sends each command of
+``commands(plan, tick=0.01)`` between the firmware ticks when its time comes.
+
+**Sequence-plan time.** Plan time 0 is firmware time :data:`BOOT_MS` (3000 ms: plant tick
+``3000 ms / dt``, simulated t = 3 s): the vehicle sits on the ground, motors off (the boot
+null setpoint), for 3 s before the first step, on both firmware variants. Why: on 2021.06
+the high-level commander reaches the controller only after 2000 ms of firmware time (the
+boot setpoint's watchdog, ``firmware/stabilizer.py``), so a takeoff sent earlier would fly
+from there with its plan already under way; one delay for both variants keeps their flights
+comparable. A command at plan time ``t`` (a multiple of 10 ms) is sent with
+``now_ms = BOOT_MS + 1000 t`` — between firmware ticks ``now_ms`` and ``now_ms + 1``, i.e.
+before the plant tick that starts with firmware tick ``now_ms + 1``. The flight ends:
+
+* ``complete`` on the plant tick that runs firmware tick ``BOOT_MS + 1000 end_time(plan)``
+  (after its commands, e.g. a final ``stop``, were sent and that tick ran), flight time
+  ``flight_time(plan)`` — from the first command to the plan's end, not from t = 0;
+* ``crashed`` on the plant's crash rules, ``timeout`` once simulated time passes
+  ``BOOT_MS + timeout`` (the plan's timeout counts from plan time 0, like its steps), by
+  :func:`~crazyflie_sil.flight.status.end_of_flight` as for waypoint plans.
+
+Recorded as for a waypoint plan, with the stabilizer's values: ``cmd_position`` is the
+position and yaw (deg) of the setpoint the controller got at the position tick
+(:attr:`Stabilizer.setpoint`, whatever its modes), ``controller/velocity_setpoint`` that
+setpoint's velocity; ``flight_status`` carries one JSON line per command the drone handled
+(``{"status", "t", "plan_t", "command", "accepted", "reason", "planner"}``) and the end.
 """
 
 from __future__ import annotations
 
+import json
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,18 +57,20 @@ from typing import Any
 
 import numpy as np
 
-from crazyflie_sil.batch import pick_engine
+from crazyflie_sil.batch import ENGINES, pick_engine
 from crazyflie_sil.batch.summaries import MetricsProbe
 from crazyflie_sil.config import RunConfig
+from crazyflie_sil.firmware.controller import POSITION_DIVIDER, RATE_MAIN_LOOP
 from crazyflie_sil.flight.commander import COMPLETE, Commander
 from crazyflie_sil.flight.commander import status_text as flight_status_text
 from crazyflie_sil.flight.plan import FlightPlan
+from crazyflie_sil.flight.sequence import SequencePlan, commands, end_time, flight_time
 from crazyflie_sil.flight.status import Status, end_of_flight, last_tick
 from crazyflie_sil.interrupts import Interrupted, check
 from crazyflie_sil.model import Plant
 from crazyflie_sil.model.frames import rotate_inverse
 from crazyflie_sil.sensing.estimator import Sensors
-from crazyflie_sil.sim.onboard import OnboardController
+from crazyflie_sil.sim.onboard import OnboardController, OnboardStabilizer
 from crazyflie_sil.sim.recording import FLUSH_TICKS, TickLog
 from crazyflie_sil.sim.timing import timing
 
@@ -70,12 +105,38 @@ class RunResult:
         }
 
 
-def run_fast(cfg: RunConfig, plan: FlightPlan, out: Path | str | None = None,
+BOOT_MS = 3000
+"""Firmware time (ms, the stabilizer's tick count) of a sequence plan's t = 0 (module
+docstring): the same boot delay on both firmware variants, past 2021.06's 2000 ms."""
+COMMAND_TICK = POSITION_DIVIDER / RATE_MAIN_LOOP
+"""s: the ground station's command tick for sequence plans, the position tick period
+(10 ms, the firmware's 100 Hz high-level commander / position rate)."""
+_SEQUENCE_WARNED = False
+
+
+def _sequence_engine(engine: str) -> None:
+    """A sequence plan flies on the reference core: say so once when another was asked."""
+    global _SEQUENCE_WARNED
+    if engine not in ENGINES:
+        raise ValueError(f"engine: must be one of {', '.join(map(repr, ENGINES))}, "
+                         f"got {engine!r}")
+    if engine != "reference" and not _SEQUENCE_WARNED:
+        _SEQUENCE_WARNED = True
+        print("crazyflie-sil: the compiled kernel does not fly sequence plans yet; flying the "
+              "reference core", file=sys.stderr)
+
+
+def run_fast(cfg: RunConfig, plan: FlightPlan | SequencePlan, out: Path | str | None = None,
              namespace: str = "cf1", record: bool = True, engine: str = "auto") -> RunResult:
     """Fly ``plan`` with ``cfg`` on the fast path; write a bag to ``out`` if recording.
-    ``engine``: ``"auto"``, ``"compiled"`` or ``"reference"`` (module docstring)."""
+    ``engine``: ``"auto"``, ``"compiled"`` or ``"reference"`` (module docstring); a
+    sequence plan always flies on the reference core."""
+    if isinstance(plan, SequencePlan):
+        _sequence_engine(engine)
     log = TickLog(Path(out), cfg, plan, namespace) if (record and out is not None) else None
     try:
+        if isinstance(plan, SequencePlan):
+            return _run_sequence(cfg, plan, log)
         if pick_engine(engine) == "compiled":  # the batch's choice, one warning per process
             return _run_kernel(cfg, plan, log)
         return _run_reference(cfg, plan, log)
@@ -240,6 +301,149 @@ def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None,
         result = RunResult(status=status, flight_time=summary["flight_time"],
                            waypoints=summary["waypoints"], ticks=k + 1, sim_time=k * dt,
                            wall_time=wall, reason=reason)
+        if interrupted is not None:
+            _interrupted(interrupted, result, log, k)
+        elif log is not None:
+            result.bag = log.close(k, result.to_dict())
+    return result
+
+
+class _GroundStation:
+    """The ground side of a sequence plan: each command, at its firmware millisecond, into
+    the stabilizer (``ground(now_ms)`` of :meth:`OnboardStabilizer.step`); the drone's
+    answers (its event log) become ``flight_status`` lines, handed to the loop by
+    :meth:`drain`."""
+
+    __slots__ = ("stabilizer", "_queue", "_i", "_texts", "first_ms", "dt")
+
+    def __init__(self, onboard: OnboardStabilizer, plan: SequencePlan, dt: float) -> None:
+        self.stabilizer = onboard.stabilizer
+        self._queue = [(BOOT_MS + round(c.t / COMMAND_TICK) * POSITION_DIVIDER, c)
+                       for c in commands(plan, COMMAND_TICK)]
+        self._i = 0
+        self._texts: list[str] = []
+        self.first_ms: int | None = self._queue[0][0] if self._queue else None
+        self.dt = dt
+
+    @property
+    def started(self) -> bool:
+        """True once the first command was sent."""
+        return self._i > 0
+
+    def __call__(self, now_ms: int) -> None:
+        queue, stab = self._queue, self.stabilizer
+        while self._i < len(queue) and queue[self._i][0] <= now_ms:
+            ms, cmd = queue[self._i]
+            self._i += 1
+            try:
+                stab.command(cmd.name, cmd.kwargs, now_ms=now_ms)
+            except ValueError:
+                pass  # refused by the drone's argument checks: its event log says why
+            planner = stab.planner.state.name.lower()
+            for ev in stab.drain_events():
+                self._texts.append(json.dumps({
+                    "status": Status.FLYING.value, "t": round(now_ms / RATE_MAIN_LOOP, 6),
+                    "plan_t": cmd.t, "command": ev.name, "accepted": ev.accepted,
+                    "reason": ev.reason, "planner": planner}))
+
+    def drain(self) -> list[str]:
+        texts, self._texts = self._texts, []
+        return texts
+
+
+def _sequence_status_text(status: Status, t: float) -> str:
+    return json.dumps({"status": Status(status).value, "t": round(t, 6)})
+
+
+def _run_sequence(cfg: RunConfig, plan: SequencePlan, log: TickLog | None) -> RunResult:
+    """A sequence plan on the reference core (module docstring, "Sequence-plan time"): plant,
+    sensors, the firmware's stabilizer fed by the ground station, recorded into ``log``."""
+    dt = cfg.vehicle.dt
+    tm = timing(dt)
+    n = tm.firmware_per_plant
+    plant = Plant(cfg.vehicle)
+    plant.reset()
+    sensors = Sensors(cfg.sensing, cfg.seed, dt, cfg.vehicle.gravity)
+    onboard = OnboardStabilizer(cfg.firmware_variant, cfg.firmware_params, cfg.gyro_lpf_hz,
+                                dt)
+    stab, fc = onboard.stabilizer, onboard.fc
+    ground = _GroundStation(onboard, plan, dt)
+    end_ms = BOOT_MS + round(end_time(plan, COMMAND_TICK) / COMMAND_TICK) * POSITION_DIVIDER
+    complete_tick = end_ms // n  # the plant tick whose last firmware tick is end_ms
+    boot_s = BOOT_MS / RATE_MAIN_LOOP
+    max_tick = last_tick(boot_s + plan.timeout, dt)
+    timeout_s = plan.timeout
+    status = Status.WAITING
+    reason = ""
+    wall0 = time.perf_counter()
+    k = 0
+    measure, control, integrate = sensors.measure, onboard.step, plant.step
+    is_position_tick = tm.is_position_tick
+    interrupted: KeyboardInterrupt | None = None
+    done = False
+    try:
+        while True:
+            check()  # a signal stops the run here, between two ticks
+            pos, quat, omega = plant.position, plant.quaternion, plant.omega
+            position_tick = is_position_tick(k)
+            linear = rotate_inverse(quat, plant.velocity)
+            est = measure(pos, quat, linear, omega)
+            pwm = control(k, est, ground)
+            if ground.started:
+                status = Status.FLYING
+            if log is not None:
+                setpoint = velocity_sp = None
+                if position_tick:
+                    sp = stab.setpoint
+                    p, v = sp.position, sp.velocity
+                    setpoint = (float(p[0]), float(p[1]), float(p[2]), float(sp.attitude[2]))
+                    velocity_sp = (float(v[0]), float(v[1]), float(v[2]))
+                log.tick(k, position_tick, position=pos, quaternion=quat, linear=linear,
+                         omega=omega, rotor_speed=plant.rotor_speed,
+                         rotor_thrust=plant.rotor_thrust, est_position=est.position,
+                         est_orientation=est.orientation, est_linear=est.linear,
+                         est_angular=est.angular, velocity_world=sensors.velocity_world,
+                         setpoint=setpoint, velocity_setpoint=velocity_sp,
+                         pwm=pwm, attitude_setpoint=fc.attitude_setpoint,
+                         rate_setpoint=fc.rate_setpoint, thrust=fc.thrust)
+                for text in ground.drain():
+                    log.status(k, text)
+            else:
+                ground.drain()
+            end = end_of_flight(k, max_tick, k >= complete_tick, "", timeout_s)
+            if end is not None:
+                status, reason = end.status, end.reason
+                break
+            integrate(pwm)
+            crashed = plant.crashed
+            end = end_of_flight(k, max_tick, False, crashed, timeout_s) if crashed else None
+            k += 1
+            if end is not None:
+                status, reason = end.status, end.reason
+                break
+        done = True
+        if log is not None:
+            log.status(k, _sequence_status_text(status, k * dt))
+    except KeyboardInterrupt as exc:  # Ctrl-C / SIGTERM: closed below, then re-raised
+        interrupted = exc
+        raise
+    finally:
+        wall = time.perf_counter() - wall0
+        if done:
+            final = status.value
+        else:
+            final = (Status.INTERRUPTED.value if interrupted is not None
+                     else Status.ABORTED.value)
+        if interrupted is not None:
+            reason = _interrupt_reason(interrupted)
+        if final == Status.COMPLETE:
+            ft: float | None = flight_time(plan, COMMAND_TICK)
+        elif ground.first_ms is not None and ground.started:
+            ft = k * dt - ground.first_ms / RATE_MAIN_LOOP  # from the first command
+        else:
+            ft = None
+        result = RunResult(status=final, flight_time=ft, waypoints=[], ticks=k + 1,
+                           sim_time=k * dt, wall_time=wall, reason=reason)
         if interrupted is not None:
             _interrupted(interrupted, result, log, k)
         elif log is not None:
