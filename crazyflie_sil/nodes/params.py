@@ -32,7 +32,7 @@ from crazyflie_sil.config import (
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.firmware import VARIANTS, default_params, validate_params
 from crazyflie_sil.firmware.params import param_range
-from crazyflie_sil.flight.plan import FlightPlan, load_plan
+from crazyflie_sil.flight.plan import FlightPlan, load_plan, waypoint_plan
 from crazyflie_sil.model.vehicle import VehicleParams
 from crazyflie_sil.paths import profile_path
 from crazyflie_sil.sensing.noise import NoiseParams
@@ -171,10 +171,11 @@ def declare_seed(node: Node) -> int:
 
 
 def declare_plan(node: Node, vehicle: VehicleParams | None = None) -> FlightPlan:
-    """``plan``: A, B (report Tables 4–5) or the path of a plan YAML."""
+    """``plan``: A, B (report Tables 4–5) or the path of a waypoint plan YAML (a sequence
+    plan is refused, naming ``plan``: the node graph flies waypoint plans only, for now)."""
     spec = declare(node, "plan", "A", "flight plan: A, B or a plan YAML path")
     bbox = (vehicle.bbox_xy, vehicle.bbox_z) if vehicle is not None else (10.0, 10.0)
-    return load_plan(spec, *bbox)
+    return waypoint_plan(load_plan(spec, *bbox), "plan")
 
 
 def declare_firmware(node: Node, plan: FlightPlan | None) -> tuple[str, dict[str, float],

@@ -11,7 +11,7 @@ from typing import Any
 
 from crazyflie_sil.config import RunConfig, load_config, parse_overrides
 from crazyflie_sil.errors import ConfigError
-from crazyflie_sil.flight.plan import FlightPlan, load_plan
+from crazyflie_sil.flight.plan import FlightPlan, load_plan, waypoint_plan
 from crazyflie_sil.sim.fast import RunResult, run_fast
 from crazyflie_sil.tuning.spec import MAX_FLIGHTS
 
@@ -40,11 +40,12 @@ def add_common_args(p: argparse.ArgumentParser) -> None:
 
 
 def load_setup(args: argparse.Namespace) -> tuple[RunConfig, FlightPlan, dict[str, Any]]:
-    """(base config, plan, overrides) exactly as ``cmd_fly`` builds them."""
+    """(base config, plan, overrides) exactly as ``cmd_fly`` builds them; a sequence plan is
+    refused (ConfigError naming ``--plan``: the batch flies waypoint plans only, for now)."""
     overrides = parse_overrides(args.overrides)
     vehicle = {k: v for k, v in overrides.items() if k.startswith("vehicle.")}
     base = load_config(args.profile, args.firmware, 0, vehicle)
-    plan = load_plan(args.plan, base.vehicle.bbox_xy, base.vehicle.bbox_z)
+    plan = waypoint_plan(load_plan(args.plan, base.vehicle.bbox_xy, base.vehicle.bbox_z))
     cfg = load_config(args.profile, args.firmware, 0, overrides, plan.gains)
     return cfg, plan, overrides
 
