@@ -253,3 +253,9 @@ def test_load_setup_and_run_graph_refuse_a_sequence_plan():
     with pytest.raises(ConfigError, match="^plan: .*sequence plans fly on --fast") as exc:
         run_graph(cfg, plan, None, mode="inprocess")
     assert exc.value.field == "plan"
+
+
+def test_the_batch_fallback_refuses_a_sequence_plan():
+    cfg, plan = _setup(PLANS / "hover_stream.yaml")
+    with pytest.raises(ConfigError, match="^plan: .*sequence plans fly on --fast"):
+        fast.fly_reference(cfg, plan)

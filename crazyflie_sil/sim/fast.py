@@ -31,9 +31,10 @@ comparable. A command at plan time ``t`` (a multiple of 10 ms) is sent with
 ``now_ms = BOOT_MS + 1000 t`` — between firmware ticks ``now_ms`` and ``now_ms + 1``, i.e.
 before the plant tick that starts with firmware tick ``now_ms + 1``. The flight ends:
 
-* ``complete`` on the plant tick that runs firmware tick ``BOOT_MS + 1000 end_time(plan)``
-  (after its commands, e.g. a final ``stop``, were sent and that tick ran), flight time
-  ``flight_time(plan)`` — from the first command to the plan's end, not from t = 0;
+* ``complete`` on the plant tick at simulated ``BOOT_MS + 1000 end_time(plan)`` ms, the one
+  whose firmware ticks follow that millisecond (the end's commands, e.g. a final ``stop``,
+  were sent before it, and it ran), flight time ``flight_time(plan)`` — from the first
+  command to the plan's end, not from t = 0 (the boot delay is not flight time);
 * ``crashed`` on the plant's crash rules, ``timeout`` once simulated time passes
   ``BOOT_MS + timeout`` (the plan's timeout counts from plan time 0, like its steps), by
   :func:`~crazyflie_sil.flight.status.end_of_flight` as for waypoint plans.
@@ -63,7 +64,7 @@ from crazyflie_sil.config import RunConfig
 from crazyflie_sil.firmware.controller import POSITION_DIVIDER, RATE_MAIN_LOOP
 from crazyflie_sil.flight.commander import COMPLETE, Commander
 from crazyflie_sil.flight.commander import status_text as flight_status_text
-from crazyflie_sil.flight.plan import FlightPlan
+from crazyflie_sil.flight.plan import FlightPlan, waypoint_plan
 from crazyflie_sil.flight.sequence import SequencePlan, commands, end_time, flight_time
 from crazyflie_sil.flight.status import Status, end_of_flight, last_tick
 from crazyflie_sil.interrupts import Interrupted, check
@@ -147,8 +148,9 @@ def run_fast(cfg: RunConfig, plan: FlightPlan | SequencePlan, out: Path | str | 
 
 def fly_reference(cfg: RunConfig, plan: FlightPlan, probe: MetricsProbe | None = None
                   ) -> RunResult:
-    """One unrecorded flight on the reference core (the batch's fallback)."""
-    return _run_reference(cfg, plan, None, probe)
+    """One unrecorded flight on the reference core (the batch's fallback; waypoint plans
+    only: a sequence plan is refused naming ``plan``, the batch does not fly them yet)."""
+    return _run_reference(cfg, waypoint_plan(plan, "plan"), None, probe)
 
 
 def _result(summary: dict[str, Any], wall: float) -> RunResult:
