@@ -138,6 +138,7 @@ def test_binary_compare_csv_and_salvage_onto_a_bag_are_one_line(tmp_path, capsys
     assert err.startswith("crazyflie-sil: error: --out:") and "Traceback" not in err
 
 
+@pytest.mark.slow  # a subprocess that imports the report's plotting
 def test_a_closed_pipe_is_a_sentence_not_a_traceback(small_bag, tmp_path):
     """``crazyflie-sil report BAG | head -1``: the reader goes away after one line."""
     import subprocess

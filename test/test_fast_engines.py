@@ -50,7 +50,7 @@ def _both(tmp_path: Path, plan: FlightPlan, profile: str, variant: str | None,
     return rc, rr, {"compiled": mc, "reference": mr}
 
 
-@pytest.mark.parametrize("name", ["A", "B"])
+@pytest.mark.parametrize("name", [pytest.param("A", marks=pytest.mark.slow), "B"])
 @pytest.mark.parametrize("profile", ["lab4", "sysid"])
 @pytest.mark.parametrize("variant", ["2021.06", "2026.08"])
 def test_kernel_bag_equals_reference_bag(tmp_path, name, profile, variant):
@@ -65,8 +65,9 @@ def test_kernel_bag_equals_reference_bag(tmp_path, name, profile, variant):
 @pytest.mark.parametrize(("extra", "status"), [
     ({"pid_rate.roll_kp": -250.0}, "crashed"),
     ({"posCtlPid.zKp": 0.3, "posCtlPid.zKi": 0.0}, "timeout"),
-    ({"vehicle.dt": 0.001}, "complete"),
-    ({"vehicle.dt": 0.001, "gyro_lpf_hz": 0.0, "sensing.correlation_time": 0.02}, "complete"),
+    pytest.param({"vehicle.dt": 0.001}, "complete", marks=pytest.mark.slow),
+    pytest.param({"vehicle.dt": 0.001, "gyro_lpf_hz": 0.0, "sensing.correlation_time": 0.02},
+                 "complete", marks=pytest.mark.slow),
 ])
 def test_crash_timeout_and_1ms_bags_are_equal(tmp_path, extra, status):
     rc, rr, m = _both(tmp_path, _short("B"), "lab4", "2026.08", extra)
@@ -75,6 +76,7 @@ def test_crash_timeout_and_1ms_bags_are_equal(tmp_path, extra, status):
         assert m["compiled"][topic] == msgs, topic
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", ["2021.06", "2026.08"])
 def test_a_plan_yaw_beyond_180_is_wrapped_alike(tmp_path, variant):
     """controllerPid capAngles the commanded yaw (a plan's 190° flies as −170°): the kernel
@@ -86,6 +88,7 @@ def test_a_plan_yaw_beyond_180_is_wrapped_alike(tmp_path, variant):
         assert m["compiled"][topic] == msgs, topic
 
 
+@pytest.mark.slow
 def test_1ms_plant_runs_one_firmware_tick_per_plant_tick(tmp_path):
     """At vehicle.dt = 0.001 the setpoints come every 10 plant ticks (100 Hz), from tick 9."""
     rc, _, m = _both(tmp_path, _short("B"), "lab4", None, {"vehicle.dt": 0.001})

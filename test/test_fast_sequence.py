@@ -58,6 +58,7 @@ def test_the_shipped_sequence_plans_are_found():
     assert {"figure8", "hover_stream", "plan_a_hlc", "velocity_stream"} <= names
 
 
+@pytest.mark.slow  # whole flights on the reference core: seconds each
 @pytest.mark.parametrize("path", SEQUENCE_PLANS, ids=lambda p: p.stem)
 def test_each_shipped_sequence_plan_completes_recorded(tmp_path, path):
     result, bag, plan = _fly(tmp_path, path)
@@ -118,6 +119,7 @@ def _after_takeoff(plan: SequencePlan) -> tuple[float, float]:
     return BOOT_S + spans["takeoff"][1], BOOT_S + spans["land"][0]
 
 
+@pytest.mark.slow  # whole flights on the reference core: seconds each
 def test_figure8_stays_near_its_commanded_path(figure8):
     """Measured with the default gains (lab4, 2021.06, seed 0): the truth is at most 7.1 cm
     from the commanded path (most of it the 7 cm z offset of the hover at 1 m)."""
@@ -126,6 +128,7 @@ def test_figure8_stays_near_its_commanded_path(figure8):
     assert to_path < 0.10
 
 
+@pytest.mark.slow  # whole flights on the reference core: seconds each
 def test_figure8_lag_behind_the_setpoint_is_the_measured_one(figure8):
     """Not the 10 cm the task asks: at the same tick the truth is up to 0.574 m from the
     setpoint (measured, default gains) — the PID position loop replaces the trajectory's
@@ -136,6 +139,7 @@ def test_figure8_lag_behind_the_setpoint_is_the_measured_one(figure8):
     assert 0.4 < at_time < 0.6
 
 
+@pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="default gains trail the figure 8 by ~0.5 s: 0.574 m "
                    "at the same tick (see test above)")
 def test_figure8_within_10cm_of_the_setpoint_at_every_tick(figure8):
@@ -144,6 +148,7 @@ def test_figure8_within_10cm_of_the_setpoint_at_every_tick(figure8):
     assert at_time < 0.10
 
 
+@pytest.mark.slow  # whole flights on the reference core: seconds each
 @pytest.mark.parametrize("variant", ["2021.06", "2026.08"])
 def test_after_land_and_stop_motors_off_and_on_the_ground(tmp_path, variant):
     """The shipped figure 8 ends at its stop, when the landing vehicle is still ~5 cm up
@@ -163,6 +168,7 @@ def test_after_land_and_stop_motors_off_and_on_the_ground(tmp_path, variant):
     assert abs(last.position[-1][0]) < 0.05 and abs(last.position[-1][1]) < 0.05
 
 
+@pytest.mark.slow  # whole flights on the reference core: seconds each
 def test_shipped_figure8_motors_off_at_its_end(figure8):
     result, bag, plan = figure8
     assert np.all(load_flight(bag).motors.v[-1] == 0.0)
@@ -175,6 +181,7 @@ def _messages(bag: Path) -> dict[str, tuple[np.ndarray, list[bytes]]]:
             for name, t in raw.items()}
 
 
+@pytest.mark.slow  # whole flights on the reference core: seconds each
 def test_same_plan_and_seed_give_identical_bags(tmp_path):
     plan = PLANS / "velocity_stream.yaml"
     r1, b1, _ = _fly(tmp_path, plan, seed=3, name="a")
@@ -220,6 +227,7 @@ def test_other_engines_fly_the_reference_and_say_so_once(monkeypatch, capsys):
         run_fast(cfg, plan, None, record=False, engine="numba")
 
 
+@pytest.mark.slow  # whole flights on the reference core: seconds each
 def test_cli_fly_fast_flies_a_sequence_plan(tmp_path, capsys):
     rc = cli.main(["fly", "--fast", "--engine", "reference", "--plan",
                    str(PLANS / "hover_stream.yaml"), "--no-record",

@@ -409,6 +409,7 @@ def _glibc_float_functions() -> dict[str, Any]:
 
 
 @needs_vectors
+@pytest.mark.slow  # 60 000 ticks through the Python reference
 @pytest.mark.parametrize("variant", ["2021.06", "2026.08"])
 def test_real_firmware_vectors_internals_equal(variant: str,
                                                monkeypatch: pytest.MonkeyPatch) -> None:

@@ -145,6 +145,7 @@ def test_with_no_command_the_motors_stay_off(variant: str) -> None:
 # ---------------------------------------------------------------- a whole flight
 
 
+@pytest.mark.slow  # a closed-loop flight in Python: seconds
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_takeoff_hover_go_to_land_stop(variant: str) -> None:
     loop = Loop(variant)
@@ -388,6 +389,7 @@ def _plan_pieces() -> list[list[float]]:
     return out
 
 
+@pytest.mark.slow  # a closed-loop flight in Python: seconds
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_uploaded_trajectory_is_flown_as_evaluated_at_the_tick_time(variant: str) -> None:
     loop = Loop(variant)
