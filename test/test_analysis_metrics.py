@@ -197,3 +197,19 @@ def test_liftoff_time_is_interpolated():
     t = np.arange(0, 3, 0.01)
     z = np.where(t < 1.0, 0.0, (t - 1.0) * 0.5)  # climbs at 0.5 m/s from t = 1 s
     assert M.liftoff_time(t, z, 0.05) == pytest.approx(1.1, abs=1e-9)
+
+
+def test_replay_of_a_ten_thousand_waypoint_plan() -> None:
+    """Issue 12, item 10: the replay tests each sample against the active waypoint only
+    (a table of every sample against every waypoint would hold 10⁹ entries here)."""
+    from crazyflie_sil.analysis.metrics import replay_waypoints
+
+    n = 10_000
+    a, b = (0.0, 0.0, 0.5), (0.3, 0.0, 0.5)
+    waypoints = [((a if i % 2 == 0 else b), 0.0) for i in range(n)]
+    t = np.arange(n + 5) * 0.01
+    pos = np.array([a if k % 2 == 0 else b for k in range(n + 5)])
+    out = replay_waypoints(t, pos, waypoints, tol=0.05)
+    assert out["status"] == "complete"
+    assert out["t_end"] == t[n - 1]
+    assert [w["t_done"] for w in out["waypoints"][:3]] == [t[0], t[1], t[2]]

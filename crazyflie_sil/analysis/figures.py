@@ -30,6 +30,16 @@ AXIS_COLORS = ("C0", "C2", "C3")
 MOTOR_COLORS = ("C0", "C1", "C2", "C3")
 
 
+
+MAX_SPHERES = 200
+"""Distinct waypoint positions drawn with their tolerance sphere and label (beyond: points)."""
+MAX_LABELS = 8
+"""Waypoint numbers written at one position (a revisited point lists the first few)."""
+MAX_BARS = 500
+"""Waypoints drawn as bars in the time-per-waypoint figure (beyond: as filled steps)."""
+MAX_BAR_LABELS = 60
+"""Waypoints whose bar gets its time written on it and its own tick (beyond: the bars only)."""
+
 def _dec(n: int) -> slice:
     return slice(None, None, max(1, int(np.ceil(n / MAX_POINTS))))
 
@@ -97,18 +107,24 @@ def trajectory_3d(data: FlightData, metrics: dict[str, Any], path: Path,
     u, v = np.mgrid[0:2 * np.pi:16j, 0:np.pi:9j]
     sphere = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)])
     wps = _waypoints(metrics)
-    seen: set[tuple[float, ...]] = set()
+    # one sphere and one label per distinct position (a plan may revisit a point, or have
+    # thousands of waypoints: grouping keeps this linear, and past MAX_SPHERES distinct
+    # points only the points are drawn)
+    groups: dict[tuple[float, ...], list[int]] = {}
     for i, w in enumerate(wps):
-        key = tuple(round(c, 6) for c in w)
-        ax.plot_wireframe(*(np.asarray(w)[:, None, None] + tol * sphere), color="red",
-                          lw=0.4, alpha=0.6)
-        ax.scatter(*w, color="red", s=25, depthshade=False,
-                   label=f"waypoints ({tol * 100:g} cm spheres)" if i == 0 else None)
-        label = ",".join(str(j + 1) for j, q in enumerate(wps)
-                         if tuple(round(c, 6) for c in q) == key)
-        if key not in seen:
-            ax.text(w[0], w[1], w[2] + 0.06, label, color="darkred", fontsize=9)
-            seen.add(key)
+        groups.setdefault(tuple(round(c, 6) for c in w), []).append(i + 1)
+    spheres = len(groups) <= MAX_SPHERES
+    if wps:
+        ax.scatter(*np.asarray(wps, dtype=float).T, color="red", s=25, depthshade=False,
+                   label=f"waypoints ({tol * 100:g} cm spheres)" if spheres else
+                   f"waypoints ({len(groups)} distinct points)")
+    for key, indices in groups.items() if spheres else ():
+        w = np.asarray(key)
+        ax.plot_wireframe(*(w[:, None, None] + tol * sphere), color="red", lw=0.4, alpha=0.6)
+        label = ",".join(str(j) for j in indices[:MAX_LABELS])
+        if len(indices) > MAX_LABELS:
+            label += f",… ({len(indices)})"
+        ax.text(w[0], w[1], w[2] + 0.06, label, color="darkred", fontsize=9)
     pts = np.vstack([pos.position, np.asarray(wps).reshape(-1, 3)])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     span = np.maximum(hi - lo, 0.2)
@@ -129,7 +145,7 @@ def trajectory_3d(data: FlightData, metrics: dict[str, Any], path: Path,
 
 def _mark_waypoints(ax: Any, metrics: dict[str, Any]) -> None:
     done = [w["t_done"] for w in metrics.get("waypoints", []) if w.get("t_done") is not None]
-    if done:
+    if done and len(done) <= MAX_BARS:  # thousands of lines would only grey the plot
         ax.vlines(done, 0, 1, transform=ax.get_xaxis_transform(), color="0.7", lw=0.6,
                   ls=":")
 
@@ -190,17 +206,24 @@ def waypoint_times(data: FlightData, metrics: dict[str, Any], path: Path,
         reach = np.array([w.get("time_to_reach") or 0.0 for w in rs])
         held = np.array([w.get("time_held") or 0.0 for w in rs])
         total = np.array([w.get("time") if w.get("time") is not None else np.nan for w in rs])
-        ax.bar(x, reach, width, color=color, alpha=0.9, label=f"{name}: reaching")
-        ax.bar(x, held, width, bottom=reach, color=color, alpha=0.45, hatch="//",
-               label=f"{name}: holding")
+        if len(rs) <= MAX_BARS:
+            ax.bar(x, reach, width, color=color, alpha=0.9, label=f"{name}: reaching")
+            ax.bar(x, held, width, bottom=reach, color=color, alpha=0.45, hatch="//",
+                   label=f"{name}: holding")
+        else:  # thousands of waypoints: the same two areas as steps (bars cost ~ms each)
+            edges = np.append(x - width / 2, x[-1] + width / 2) if len(x) else np.zeros(1)
+            ax.stairs(reach, edges, fill=True, color=color, alpha=0.9,
+                      label=f"{name}: reaching")
+            ax.stairs(reach + held, edges, baseline=reach, fill=True, color=color,
+                      alpha=0.45, label=f"{name}: holding")
         top = max(top, float(np.nanmax(total, initial=0.0)), float(np.max(reach + held,
                                                                         initial=0.0)))
-        for xi, ti in zip(x, total, strict=True):
+        for xi, ti in zip(x, total, strict=True) if len(rs) <= MAX_BAR_LABELS else ():
             if np.isfinite(ti):
                 ax.text(xi, ti, f"{ti:.2f}", ha="center", va="bottom", fontsize=7)
         # the waypoint that was active when the flight ended (crash, timeout, cut bag)
         t_end = metrics.get("t_end") if g == 0 else None
-        for xi, w in zip(x, rs, strict=True):
+        for xi, w in zip(x, rs, strict=True) if t_end is not None else ():
             if t_end is not None and w.get("t_start") is not None and w.get("t_done") is None:
                 spent = max(t_end - w["t_start"], 0.0)
                 ax.bar(xi, spent, width, color="none", edgecolor="red", hatch="xx", lw=0.8,
@@ -208,7 +231,8 @@ def waypoint_times(data: FlightData, metrics: dict[str, Any], path: Path,
                 ax.text(xi, spent, f"{spent:.2f}+", ha="center", va="bottom", fontsize=7,
                         color="red")
                 top = max(top, spent)
-    ax.set_xticks(idx, [f"{int(i)}" for i in idx])
+    if len(idx) <= MAX_BAR_LABELS:
+        ax.set_xticks(idx, [f"{int(i)}" for i in idx])
     ax.set_xlabel("waypoint")
     ax.set_ylabel("time [s]")
     ft = metrics.get("flight_time")

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import functools
 import math
 import struct
 from dataclasses import dataclass, field
@@ -165,10 +166,17 @@ def _run_record(data: bytes) -> dict[str, Any]:
     out: dict[str, Any] = dict(rec.__dict__)
     for key, src in (("config", rec.config_yaml), ("result", rec.result_yaml)):
         try:
-            out[key] = yaml.safe_load(src) if src else None
+            out[key] = _machine_yaml(src) if src else None
         except yaml.YAMLError:
             out[key] = None
     return out
+
+
+@functools.lru_cache(maxsize=4)
+def _machine_yaml(src: str) -> Any:
+    """A run record's YAML, which this package wrote: libyaml's safe loader, and the start
+    and end records' identical config parsed once (a 10,000-waypoint plan is ~1 MB)."""
+    return yaml.load(src, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
 
 
 def _find_namespace(names: set[str]) -> str:

@@ -232,12 +232,21 @@ def replay_waypoints(t: np.ndarray, pos: np.ndarray,
     hold_start: float | None = None
     rows[0]["t_start"] = float(t[0])
     t_end = None
-    # inside-ball flags for every waypoint at once, then a scalar state machine over samples
-    d2 = ((pos[:, None, :] - targets[None, :, :]) ** 2).sum(axis=2) <= tol2
+    # a scalar state machine over the samples, each tested against the active waypoint only
+    # (linear in samples + waypoints: a table of every sample against every waypoint would
+    # be 10⁸ entries for a 10,000-waypoint plan)
     tt = t.tolist()
+    pp = pos.tolist()
+    tg = targets.tolist()
+
+    def inside(k: int, i: int) -> bool:
+        (x, y, z), (a, b, c) = pp[k], tg[i]
+        dx, dy, dz = x - a, y - b, z - c
+        return dx * dx + dy * dy + dz * dz <= tol2
+
     for k, ti in enumerate(tt):
         while True:
-            if not d2[k, idx]:
+            if not inside(k, idx):
                 hold_start = None
                 break
             row = rows[idx]
