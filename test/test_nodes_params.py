@@ -181,3 +181,23 @@ def test_a_malformed_params_file_is_one_line_exit_2(tmp_path, capsys):
     assert main(["controller", "--ros-args", "--params-file", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "bad ROS arguments" in err and "Traceback" not in err
+
+
+def test_a_node_started_alone_says_what_it_waits_for(context, monkeypatch):
+    """``sensors`` alone waited for ever without a word (issue 12, item 11)."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    from crazyflie_sil.nodes import base
+    from crazyflie_sil.nodes.testing import spin_until
+
+    monkeypatch.setattr(base, "WAIT_NOTICE_S", 0.05)
+    node = _node(SensorsNode, context)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(node)
+    try:
+        spin_until(ex, lambda: node._next_notice > 0.05, timeout_s=30.0,
+                   what="the waiting notice")
+        assert node._next_notice == 0.1  # said once, next after twice as long
+    finally:
+        ex.remove_node(node)
+        node.destroy_node()

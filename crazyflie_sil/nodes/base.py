@@ -137,6 +137,10 @@ class SimClock:
             clock.set_ros_time_override(now)
 
 
+WAIT_NOTICE_S = 5.0
+"""Wall seconds a node waits for its peers before it first says what it waits for."""
+
+
 class SimNode(Node):
     """Base of the five nodes: a thin adapter around one core object."""
 
@@ -166,6 +170,28 @@ class SimNode(Node):
         self._last_input = self._created  # the inputs' watchdog (note_input, input_overdue)
         self._started = False
         self._timer_clock = Clock(clock_type=ClockType.STEADY_TIME)
+        self._next_notice = WAIT_NOTICE_S
+        self._notice_timer = self.create_timer(1.0, self._waiting_notice,
+                                               clock=self._timer_clock)
+
+    def _waiting_notice(self) -> None:
+        """A node started alone would wait for its peers silently for ever: say once in a
+        while (after 5 s, 10 s, 20 s, …) what it waits for, and where."""
+        if self._started or self.run_end is not None or self._finished:
+            self._notice_timer.cancel()
+            return
+        waited = time.monotonic() - self._created
+        if waited < self._next_notice:
+            return
+        self._next_notice *= 2
+        missing = sorted({t for s, n, t in self._inputs if s.get_publisher_count() < n}
+                         | {t for p, n, t in self._required if p.get_subscription_count() < n})
+        what = (f"no peer yet on {', '.join(missing)}" if missing
+                else "the plant has not started the run")
+        self.get_logger().warning(
+            f"waiting {waited:.0f} s for the run: {what} (ROS domain "
+            f"{self.context.get_domain_id()}, namespace {self.get_namespace()}); start the "
+            "other nodes with the same ROS_DOMAIN_ID and namespace, or Ctrl-C")
 
     @property
     def finished(self) -> bool:
