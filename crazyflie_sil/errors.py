@@ -12,8 +12,10 @@ class ConfigError(ValueError):
     """
 
     def __init__(self, field: str, problem: str, source: str | None = None) -> None:
-        if problem.startswith(f"{field}: "):  # a wrapped error that named the field already
-            problem = problem[len(field) + 2:]
+        for name in (field, field.split(" ")[-1]):  # a wrapped error that named it already
+            if name and problem.startswith(f"{name}: "):
+                problem = problem[len(name) + 2:]
+                break
         self.field = field
         self.problem = problem
         self.source = source
