@@ -75,6 +75,11 @@ def _print_summary(result, out=None) -> None:
         print(f"bag: {result.bag}", file=out)
 
 
+_OPTION_OF = {"real_time_factor": "--real-time-factor", "timeout_s": "--timeout",
+              "executor": "--executor", "dds": "--dds"}
+"""``launch.check_args``'s field names → the ``fly`` options that carry them."""
+
+
 def _make_run_dir(run_dir: Path, bag: Path) -> None:
     """The run directory, or a one-line reason naming ``--out`` (exit 2) instead of a
     traceback: a file in the way, a path under a file, no permission, a read-only disk."""
@@ -101,9 +106,8 @@ def cmd_fly(args: argparse.Namespace) -> int:
     try:  # the graph's arguments, checked in every mode (--fast refuses what it refuses)
         check_args("inprocess" if args.inprocess else "multiprocess", args.executor, args.dds,
                    args.real_time_factor, args.timeout, "cf1")
-    except ConfigError as exc:
-        raise ConfigError("--" + exc.field.replace("_s", "").replace("_", "-"),
-                          exc.problem) from exc
+    except ConfigError as exc:  # named as the user typed them
+        raise ConfigError(_OPTION_OF.get(exc.field, exc.field), exc.problem) from exc
     overrides = parse_overrides(args.overrides)
     # the plan's bounds check needs the vehicle's crash box: load the profile first
     base = load_config(args.profile, args.firmware, args.seed,

@@ -66,7 +66,8 @@ from .summaries import (
 )
 
 __all__ = ["BLOCK", "CHUNK", "NOISE_SOURCES", "CompiledEngine", "default_noise",
-           "default_threads", "kernel_normals_are_numpys", "kernel_trig_is_exact", "warm_up"]
+           "default_threads", "kernel_normals_are_numpys", "kernel_trig_is_exact",
+           "usable_cores", "warm_up"]
 
 BLOCK = K.LANES
 """Flights a thread flies together (the kernel's :data:`~.kernel.LANES`): whole SIMD
@@ -113,13 +114,17 @@ def telemetry_records(T: np.ndarray) -> np.ndarray:
     return rec
 
 
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
 def default_threads(n_flights: int) -> int:
     """Threads for ``n_flights``: one per usable core, but each with at least one block."""
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        cores = os.cpu_count() or 1
-    return max(1, min(cores, -(-n_flights // BLOCK)))
+    return max(1, min(usable_cores(), -(-n_flights // BLOCK)))
 
 
 def default_noise() -> str:

@@ -85,12 +85,9 @@ DRONE_S_PER_S_PER_CORE = 4500.0
 
 def estimate_text(n_flights: int, max_sim_s: float) -> str:
     """"up to about 3 min" for ``n_flights`` of at most ``max_sim_s`` simulated seconds."""
-    import os
+    from crazyflie_sil.batch.compiled import usable_cores
 
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        cores = os.cpu_count() or 1
+    cores = usable_cores()
     wall = n_flights * max_sim_s / (DRONE_S_PER_S_PER_CORE * cores)
     if wall < 120:
         when = f"{wall:.0f} s"
