@@ -201,3 +201,32 @@ def test_a_node_started_alone_says_what_it_waits_for(context, monkeypatch):
     finally:
         ex.remove_node(node)
         node.destroy_node()
+
+
+@pytest.mark.parametrize("cls", [PlantNode, SensorsNode, ControllerNode, CommanderNode,
+                                 RecorderNode])
+def test_every_parameter_a_node_declares_is_a_known_name(context, tmp_path, cls):
+    """``config.NODE_PARAMETERS`` is kept by hand: a parameter a node declares but the list
+    lacks would make every other node refuse the shared params file."""
+    from rclpy.node import Node
+
+    from crazyflie_sil.config import known_parameter_names
+
+    plain = Node("plain", context=context)  # rclpy's own parameters, declared by every node
+    builtin = set(plain._parameters)
+    plain.destroy_node()
+    node = _node(cls, context, "-p", f"out:={tmp_path / 'bag'}")
+    try:
+        assert set(node._parameters) - builtin - known_parameter_names() == set()
+    finally:
+        node.destroy_node()
+
+
+def test_rclpys_own_parameters_are_accepted(context):
+    from crazyflie_sil.nodes.params import check_parameter_names
+
+    node = _node(SensorsNode, context, "-p", "start_type_description_service:=false")
+    try:
+        check_parameter_names(node)
+    finally:
+        node.destroy_node()

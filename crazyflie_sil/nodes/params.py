@@ -71,7 +71,7 @@ def check_parameter_names(node: Node) -> None:
     """Refuse a parameter given to ``node`` (params file or ``-p``) that no node knows, with
     a did-you-mean: ROS would ignore it silently, and a mistyped gain would fly the default.
     (``qos_overrides.*`` are rclpy's own.)"""
-    known = known_parameter_names()
+    known = known_parameter_names() | set(getattr(node, "_parameters", {}))  # + rclpy's own
     for name in sorted(getattr(node, "_parameter_overrides", {})):
         if name not in known and not name.startswith("qos_overrides."):
             raise unknown_name_error(name, known)
