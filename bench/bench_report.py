@@ -1,9 +1,10 @@
-"""Benchmark: wall time of ``crazyflie-sil report`` on a 60 s flight (budget: < 5 s).
+"""Benchmark: wall time of ``crazyflie-sil report`` on a 60 s flight (budget: < 5 s), or on
+a plan of thousands of waypoints (``--waypoints 10000``: budget < 10 s).
 
 Why: the report is run after every flight and in parameter sweeps; the issue fixes its
-budget at 5 s for a 60 s flight. Run:
+budget at 5 s for a 60 s flight, and at 10 s for 10,000 waypoints. Run:
 
-    python bench/bench_report.py [--bag DIR] [--sim] [--repeats 3] [--compare]
+    python bench/bench_report.py [--bag DIR] [--sim] [--waypoints N] [--repeats 3] [--compare]
 
 Without ``--bag`` a synthetic ≥ 60 s flight (``analysis/synthetic.py``: plan A repeated, the
 real commander, every topic at the simulator's rates) is written to a temporary directory;
@@ -51,6 +52,20 @@ def sim_bag(tmp: Path) -> Path:
     return tmp / "bag"
 
 
+def many_waypoints_bag(tmp: Path, n: int) -> Path:
+    """A fast-path flight of ``n`` waypoints a centimetre apart around a hover, each reached
+    at once (tolerance 10 cm): the report's per-waypoint work, not a long flight."""
+    from crazyflie_sil.config import load_config
+    from crazyflie_sil.flight.plan import FlightPlan, Waypoint
+    from crazyflie_sil.sim.fast import run_fast
+
+    wps = (Waypoint((0.0, 0.0, 0.5), 1.0),) + tuple(
+        Waypoint((0.01 * (i % 3 - 1), 0.005 * (i % 5 - 2), 0.5), 0.0) for i in range(n - 1))
+    plan = FlightPlan(f"many-{n}", wps, 0.1, 400.0, 0.0, {})
+    run_fast(load_config("lab4", None, 0, None, {}), plan, tmp / "bag")
+    return tmp / "bag"
+
+
 _CLI = """
 import argparse, sys
 from crazyflie_sil.analysis import add_report_parser
@@ -63,6 +78,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--bag", type=Path, default=None)
     ap.add_argument("--sim", action="store_true", help="fly plan A on the fast path")
+    ap.add_argument("--waypoints", type=int, default=0, metavar="N",
+                    help="fly a plan of N waypoints instead (budget 10 s)")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--compare", action="store_true",
                     help="also compare against a CSV of the same flight shifted by 0.5 s")
@@ -70,7 +87,9 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmpdir:
         tmp = Path(tmpdir)
         t0 = time.perf_counter()
-        bag = args.bag or (sim_bag(tmp) if args.sim else synthetic_bag(tmp))
+        budget = 10.0 if args.waypoints else 5.0
+        bag = args.bag or (many_waypoints_bag(tmp, args.waypoints) if args.waypoints else
+                           sim_bag(tmp) if args.sim else synthetic_bag(tmp))
         print(f"bag: {bag} (made in {time.perf_counter() - t0:.2f} s)")
         csv = None
         if args.compare:
@@ -108,8 +127,8 @@ def main() -> None:
         t = time.perf_counter()
         subprocess.run(cmd, check=False, capture_output=True, cwd=ROOT)
         cold = time.perf_counter() - t
-        verdict = "OK" if cold < 5.0 else "OVER BUDGET"
-        print(f"  cold CLI     {cold:6.3f} s (imports included; budget 5 s: {verdict})")
+        verdict = "OK" if cold < budget else "OVER BUDGET"
+        print(f"  cold CLI     {cold:6.3f} s (imports included; budget {budget:g} s: {verdict})")
 
 
 if __name__ == "__main__":

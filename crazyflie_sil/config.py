@@ -27,7 +27,7 @@ PROFILES = ("lab4", "sysid")
 NODE_PARAMETERS = ("profile", "firmware_variant", "gyro_lpf_hz", "seed", "plan", "plan_gains",
                    "record", "with_commander", "timeout_s", "real_time_factor",
                    "startup_timeout_s", "out", "flush_period_s", "quiet_s", "resend_period_s",
-                   "settle_s", "use_sim_time")
+                   "settle_s", "use_sim_time", "run_id")
 """The names without a group that some node of the graph declares (one params file serves
 all five nodes, so a node accepts the others' names too)."""
 

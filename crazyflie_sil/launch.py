@@ -29,6 +29,7 @@ import contextlib
 import json
 import math
 import os
+import secrets
 import shutil
 import signal
 import subprocess
@@ -157,7 +158,10 @@ def _run_graph(cfg: RunConfig, plan: FlightPlan, out: Path | None, mode: str,
     work = Path(tempfile.mkdtemp(prefix="crazyflie_sil_run_"))
     # the bag directory travels in the params file (YAML-quoted there), not as ``-p out:=…``,
     # which ROS parses as YAML: a ``#`` or ``: `` in the path would change it or kill the node
-    extra_params = {"record": out is not None, "with_commander": True,
+    # every node of this run obeys only this run's plant (SimNode.check_run): a node of
+    # another run that joined the same domain and namespace is refused, not obeyed
+    run_id = f"{os.getpid()}-{secrets.token_hex(4)}"
+    extra_params = {"record": out is not None, "with_commander": True, "run_id": run_id,
                     "out": str(out.resolve()) if out is not None else "",
                     "timeout_s": float(timeout_s), "real_time_factor": float(real_time_factor),
                     "startup_timeout_s": float(startup_timeout_s)}
@@ -165,12 +169,14 @@ def _run_graph(cfg: RunConfig, plan: FlightPlan, out: Path | None, mode: str,
     try:
         params_file = write_run_files(cfg, plan, work, extra_params)
         if mode == "inprocess":
-            return _run_inprocess(cfg, out, params_file, ns, executor, dds, domain_id,
-                                  timeout_s)
-        logs = Path(log_dir) if log_dir is not None else work / "logs"
-        result = _run_multiprocess(cfg, out, params_file, ns, executor, dds, domain_id,
-                                   timeout_s, startup_timeout_s, logs, on_started)
-        keep = log_dir is None and result.status != Status.COMPLETE  # keep a failure's logs
+            result = _run_inprocess(cfg, out, params_file, ns, executor, dds, domain_id,
+                                    timeout_s)
+        else:
+            logs = Path(log_dir) if log_dir is not None else work / "logs"
+            result = _run_multiprocess(cfg, out, params_file, ns, executor, dds, domain_id,
+                                       timeout_s, startup_timeout_s, logs, on_started)
+            keep = log_dir is None and result.status != Status.COMPLETE  # a failure's logs
+        result.extra["run_id"] = run_id
         return result
     except GraphError:
         keep = log_dir is None

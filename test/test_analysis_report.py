@@ -230,3 +230,22 @@ def test_report_of_a_60_s_flight(tmp_path):
     m = make_report(bag, out=tmp_path / "r")
     assert m["status"] == "complete"
     assert len(m["waypoints"]) == len(f.summary["waypoints"])
+
+
+@pytest.mark.slow
+def test_report_of_thousands_of_waypoints(tmp_path):
+    """Issue 12, item 10: beyond ``MAX_BARS`` the waypoint figure draws steps; the summary
+    still has a row per waypoint (the 10 s budget for 10,000 is bench_report's)."""
+    from crazyflie_sil.analysis.figures import MAX_BARS
+    from crazyflie_sil.config import load_config
+    from crazyflie_sil.flight.plan import FlightPlan, Waypoint
+    from crazyflie_sil.sim.fast import run_fast
+
+    n = MAX_BARS + 100
+    wps = (Waypoint((0.0, 0.0, 0.5), 0.5),) + tuple(
+        Waypoint((0.01 * (i % 3 - 1), 0.0, 0.5), 0.0) for i in range(n - 1))
+    run_fast(load_config("lab4"), FlightPlan("many", wps, 0.1, 60.0), tmp_path / "bag")
+    m = make_report(tmp_path / "bag", out=tmp_path / "report")
+    assert m["status"] == "complete" and len(m["waypoints"]) == n
+    png = Path(m["figures"]["waypoint_times"]).read_bytes()
+    assert png[:8] == PNG_SIGNATURE and len(png) > 10_000

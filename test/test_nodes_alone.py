@@ -86,11 +86,12 @@ class Peer(Node):
                                              else wire.STREAM_QOS) for t, cls in pubs.items()}
         self._ready = self.create_publisher(String, wire.READY, wire.LATCHED_QOS)
 
-    def announce(self, *roles: str, running: bool = False) -> None:
+    def announce(self, *roles: str, running: bool = False, run: str | None = None) -> None:
         """Stand in for those nodes in the plant's start handshake (``running``: as nodes
-        that are in a run already)."""
+        that are in a run already; ``run``: as nodes of that run_id)."""
         for role in roles:
-            self._ready.publish(String(data=json.dumps({"role": role})))
+            self._ready.publish(String(data=json.dumps(
+                {"role": role} if run is None else {"role": role, "run": run})))
             if running:
                 self._ready.publish(String(data=json.dumps(
                     {"role": role, "node": f"/cf1/{role}", "state": "running"})))
@@ -241,6 +242,36 @@ def test_a_plant_refuses_peers_that_are_in_a_run_already(ros, tmp_path):
     assert plant.exit_code == EXIT_REFUSED and "another plant" in plant.error
     assert "/cf1/sensors is running" in plant.error
     assert plant.published["/cf1/ground_truth/odom"] == 0 and _ended(peer) is None
+
+
+def test_a_node_of_another_run_is_ignored_then_refused_not_obeyed(ros, tmp_path):
+    """Two runs on one graph on purpose (same domain and namespace): the plant of run A does
+    not count run B's ready controller, and run B's sensors, seeing run A's plant, refuse
+    (exit 3) without publishing anything into run A."""
+    ctx, ex = ros
+    peer = Peer(ctx, {wire.CLOCK: Clock, wire.GT_ODOM: Odometry, wire.PLANT_STATUS: String,
+                      wire.GT_ROTORS: JointState}, {wire.MOTORS: JointState})
+    peer.announce("sensors", "controller", run="B")
+    MotorScript(peer, 0.0)
+    plant = PlantNode(context=ctx, **_args("-p", "with_commander:=false", "-p", "run_id:=A",
+                                           "-p", f"plan:={_plan_file(tmp_path)}",
+                                           "-p", "settle_s:=0.0"))
+    for n in (peer, plant):
+        ex.add_node(n)
+    spin_until(ex, lambda: set(plant.strays) == {"sensors", "controller"},
+               what="the plant to see run B's nodes")
+    assert plant.state == "waiting" and not plant.ready_roles
+    peer.announce("sensors", "controller", run="A")
+    spin_until(ex, lambda: plant.k > 10, what="run A to fly")
+    stray = SensorsNode(context=ctx, **_args("-p", "with_commander:=false", "-p", "run_id:=B"))
+    ex.add_node(stray)
+    spin_until(ex, lambda: stray.finished, what="run B's sensors to refuse")
+    assert stray.exit_code == EXIT_REFUSED and "'A'" in stray.error and "'B'" in stray.error
+    assert sum(stray.published.values()) == 0
+    k = plant.k
+    spin_until(ex, lambda: plant.k > k + 10, what="run A to go on")
+    plant.request_stop("test")
+    stray.destroy_node()
 
 
 def test_every_node_runs_on_sim_time_set_by_the_plant(ros, tmp_path):

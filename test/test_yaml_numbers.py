@@ -42,3 +42,29 @@ def test_plan_and_profile_values_in_scientific_notation(tmp_path):
     profile = tmp_path / "prof.yaml"
     profile.write_text(profile_path("lab4").read_text().replace("ixx: 2.965e-5", "ixx: 3e-5"))
     assert load_config(str(profile)).vehicle.ixx == 3e-5
+
+
+def test_run_records_are_json_that_yaml_readers_read_alike():
+    """A bag's run record is written as JSON (fast to load back) that PyYAML (YAML 1.1) and
+    YAML 1.2 readers parse to the same values: exponent floats keep a dot."""
+    import json
+
+    import yaml
+
+    data = {"run": {"rotor_drag": [-9.1785e-07, -1.0311e-06], "big": 1e20, "n": 3,
+                    "ok": True, "none": None, "text": "a: b # c\nd é"},
+            "plan": {"waypoints": [{"position": [0.0, 1.0, 0.5], "hold": 0.5}] * 3},
+            "empty": {}, "nested": [[]]}
+    text = yamlio.dump_record(data)
+    assert json.loads(text) == data
+    assert yaml.safe_load(text) == data and yamlio.load(text) == data
+    assert "1.0e+20" in text and "\n" in text  # readable: a key a line near the top
+    assert yamlio.load_record(text) == data
+    block = yamlio.dump({"status": "complete", "t": 1.5})
+    assert yamlio.load_record(block) == {"status": "complete", "t": 1.5}  # older bags
+
+
+def test_run_records_with_values_json_lacks_fall_back_to_yaml():
+    text = yamlio.dump_record({"x": float("inf"), "y": [float("nan")]})
+    back = yamlio.load_record(text)
+    assert back["x"] == float("inf") and back["y"][0] != back["y"][0]

@@ -210,12 +210,14 @@ def waypoint_times(data: FlightData, metrics: dict[str, Any], path: Path,
             ax.bar(x, reach, width, color=color, alpha=0.9, label=f"{name}: reaching")
             ax.bar(x, held, width, bottom=reach, color=color, alpha=0.45, hatch="//",
                    label=f"{name}: holding")
-        else:  # thousands of waypoints: the same two areas as steps (bars cost ~ms each)
-            edges = np.append(x - width / 2, x[-1] + width / 2) if len(x) else np.zeros(1)
-            ax.stairs(reach, edges, fill=True, color=color, alpha=0.9,
-                      label=f"{name}: reaching")
-            ax.stairs(reach + held, edges, baseline=reach, fill=True, color=color,
-                      alpha=0.45, label=f"{name}: holding")
+        elif len(x):  # thousands of waypoints: the same two areas as steps (bars cost ~ms
+            # each; a filled ``stairs`` patch computes its limits vertex by vertex in Python)
+            edges = np.append(x - width / 2, x[-1] + width / 2)
+            lo, hi = np.append(reach, reach[-1]), np.append(reach + held, (reach + held)[-1])
+            ax.fill_between(edges, 0.0, lo, step="post", color=color, alpha=0.9, lw=0,
+                            label=f"{name}: reaching")
+            ax.fill_between(edges, lo, hi, step="post", color=color, alpha=0.45, lw=0,
+                            label=f"{name}: holding")
         top = max(top, float(np.nanmax(total, initial=0.0)), float(np.max(reach + held,
                                                                         initial=0.0)))
         for xi, ti in zip(x, total, strict=True) if len(rs) <= MAX_BAR_LABELS else ():

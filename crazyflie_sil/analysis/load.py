@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from crazyflie_sil import yamlio
 from crazyflie_sil.bag.cdr import decode_string
 from crazyflie_sil.bag.reader import RawTopic, read_raw
 from crazyflie_sil.errors import ConfigError
@@ -174,9 +175,9 @@ def _run_record(data: bytes) -> dict[str, Any]:
 
 @functools.lru_cache(maxsize=4)
 def _machine_yaml(src: str) -> Any:
-    """A run record's YAML, which this package wrote: libyaml's safe loader, and the start
-    and end records' identical config parsed once (a 10,000-waypoint plan is ~1 MB)."""
-    return yaml.load(src, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+    """A run record's YAML, which this package wrote (JSON, or YAML in older bags: see
+    ``yamlio.dump_record``); the start and end records' identical config parsed once."""
+    return yamlio.load_record(src)
 
 
 def _find_namespace(names: set[str]) -> str:

@@ -54,6 +54,9 @@ from crazyflie_sil.streams import Stream
 DEFAULT_NAMESPACE = "cf1"
 USE_SIM_TIME = "use_sim_time"
 HOUSEKEEPING_PERIOD_S = 0.02
+EXIT_REFUSED = 3
+"""Exit code of a node that refuses to run: a second plant in a namespace, or a node whose
+``run_id`` is not the plant's."""
 RESULT_PREFIX = "CRAZYFLIE_SIL_NODE "
 """Prefix of the one JSON line a node process prints on stdout when it exits (the launcher
 reads it: published counts, the plant's end status, the commander's result)."""
@@ -171,6 +174,8 @@ class SimNode(Node):
         self._started = False
         self._timer_clock = Clock(clock_type=ClockType.STEADY_TIME)
         self._next_notice = WAIT_NOTICE_S
+        self.run_id = ""  # set by declare_common: this node obeys only the plant of that run
+        self._run_seen = False
         self._notice_timer = self.create_timer(1.0, self._waiting_notice,
                                                clock=self._timer_clock)
 
@@ -281,10 +286,20 @@ class SimNode(Node):
                 and all(s.get_publisher_count() >= n for s, n, _ in self._inputs))
             if self._gate_open and self._ready_pub is not None:
                 self._ready_pub.publish(String(data=wire.dumps(
-                    {"role": self.NODE_NAME, "node": self.get_fully_qualified_name()})))
+                    {"role": self.NODE_NAME, "node": self.get_fully_qualified_name(),
+                     "run": self.run_id})))
                 if self._ready_timer is not None:
                     self._ready_timer.cancel()
         return self._gate_open
+
+    def may_run(self) -> bool:
+        """True when this node may act on its inputs: its handshake is matched
+        (:meth:`gate_open`) and, if it has a ``run_id``, the plant of the same run has said
+        it is running. A node of another run on the same graph (a user who joined a domain
+        on purpose, or a stray node) then never answers this run's plant; it sees the foreign
+        plant's status and refuses (exit 3) instead. Held inputs are not lost: the plant
+        re-sends t_0 until the first command comes back."""
+        return self.gate_open() and (not self.run_id or self._run_seen)
 
     # -- the inputs' watchdog ----------------------------------------------------------
     def note_input(self, announce: bool = True) -> None:
@@ -317,7 +332,7 @@ class SimNode(Node):
         if self._ready_pub is not None:
             self._ready_pub.publish(String(data=wire.dumps(
                 {"role": self.NODE_NAME, "node": self.get_fully_qualified_name(),
-                 "state": "running"})))
+                 "run": self.run_id, "state": "running"})))
 
     def announce_ready(self) -> None:
         """Publish on ``graph/ready`` (latched) when the gate opens; check it until then."""
@@ -401,9 +416,31 @@ class SimNode(Node):
             status = json.loads(msg.data)
         except ValueError:
             return
+        if not isinstance(status, dict) or not self.check_run(status):
+            return
         if status.get("state") == "ended" and self.run_end is None:
             self.run_end = status
             self.on_run_end(status)
+
+    def check_run(self, status: dict[str, Any]) -> bool:
+        """Whether a ``plant/status`` message is of this node's run. One of another run
+        (another ``run_id``) before this node's own plant started makes it refuse (exit 3);
+        the first ``running`` of its own run opens :meth:`may_run`."""
+        run = str(status.get("run", ""))
+        if self.run_id and run != self.run_id:
+            if not self._run_seen:
+                self.fail(f"the plant on this graph flies run {run or '(no run id)'!r}, not "
+                          f"this node's run {self.run_id!r}: refusing to join it (start "
+                          "the nodes of one run with the same run_id, or in a ROS domain "
+                          "of their own)", EXIT_REFUSED)
+            return False
+        if status.get("state") == "running" and not self._run_seen:
+            self._run_seen = True
+            self.on_run_seen()
+        return True
+
+    def on_run_seen(self) -> None:
+        """The plant of this node's run has started: act on inputs held back until now."""
 
     def on_run_end(self, status: dict[str, Any]) -> None:
         """The plant has ended the run; by default this node is done too."""
@@ -512,7 +549,8 @@ def main_for(node_cls: type[SimNode], argv: Sequence[str] | None = None) -> int:
     the spin loop (:class:`Signals`), which asks the node to stop; files are closed in
     ``finally``, and one JSON line with the node's report goes to stdout.
     Exit codes: 0 done, 1 the run failed (the message names the missing input), 2 bad
-    parameter, 3 refused (a second plant), 130/143 interrupted.
+    parameter, 3 refused (a second plant, or a plant of another ``run_id``), 130/143
+    interrupted.
     """
     args = list(sys.argv if argv is None else argv)
     parser = argparse.ArgumentParser(prog=f"crazyflie_sil {node_cls.NODE_NAME}",

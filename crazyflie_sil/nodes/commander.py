@@ -55,8 +55,8 @@ class CommanderNode(SimNode):
         if self.commander.done:
             self.last = k
             return
-        if self.timing.is_position_tick(k) and not self.gate_open():
-            self._pending = (k, data)  # hold until the controller and plant are matched
+        if self.timing.is_position_tick(k) and not self.may_run():
+            self._pending = (k, data)  # hold until matched and this run's plant has started
             return
         self._tick(k, data)
 
@@ -94,8 +94,11 @@ class CommanderNode(SimNode):
             self._result(str(status.get("reason", "")))
         self.finished = True
 
+    def on_run_seen(self) -> None:
+        self._housekeeping()
+
     def _housekeeping(self) -> None:
-        if self._pending is not None and self.gate_open():
+        if self._pending is not None and self.may_run():
             k, data = self._pending
             self._pending = None
             self._tick(k, data)

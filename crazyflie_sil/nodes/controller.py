@@ -109,8 +109,8 @@ class ControllerNode(SimNode):
                         del self._setpoints[j]
         elif self.with_commander and position_tick:
             return
-        if not self.gate_open():
-            return  # readers not matched yet: the plant re-sends t_0
+        if not self.may_run():
+            return  # readers not matched, or the run not seen yet: the plant re-sends t_0
         pwm = self.onboard.step(k, est, self.setpoint)
         fc = self.onboard.fc
         t = k * self.dt_ns
@@ -126,6 +126,9 @@ class ControllerNode(SimNode):
         self.last = k
         self._est = None
         self.note_input()  # the first: a plant started after this one refuses to run
+
+    def on_run_seen(self) -> None:
+        self._try()
 
     def _housekeeping(self) -> None:
         if not self._started and self._est is not None:

@@ -241,6 +241,9 @@ def declare_common(node: Node) -> tuple[bool, bool, float]:
     timeout_s = declare(node, "timeout_s", 10.0,
                         "wall-clock seconds an input may be missing before the run ends",
                         lo=0.01, hi=1e5)
+    node.run_id = declare(node, "run_id", "",
+                          "the run this node belongs to: it obeys only a plant of that run "
+                          "('' = any run; the launcher gives each run its own)")
     return record, with_commander, timeout_s
 
 

@@ -40,14 +40,19 @@ from crazyflie_sil.flight.status import (
 )
 from crazyflie_sil.model import Plant
 from crazyflie_sil.nodes import wire
-from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimClock, SimNode, main_for
+from crazyflie_sil.nodes.base import (
+    EXIT_REFUSED,
+    HOUSEKEEPING_PERIOD_S,
+    SimClock,
+    SimNode,
+    main_for,
+)
 from crazyflie_sil.nodes.params import declare, declare_common, declare_plan, declare_vehicle
 from crazyflie_sil.sensing.estimator import truth_fields
 from crazyflie_sil.sim.timing import timing
 from crazyflie_sil.streams import STREAMS
 
 WAITING, RUNNING, ENDED, REFUSED = "waiting", "running", "ended", "refused"
-EXIT_REFUSED = 3
 READY_LINE = "plant ready"
 """Logged once the plant's DDS participant and endpoints exist (the launcher waits for it)."""
 
@@ -96,6 +101,7 @@ class PlantNode(SimNode):
             {"recorder"} if self.record else set())
         self.ready_roles: set[str] = set()
         self.busy: dict[str, str] = {}  # role → node of peers already in another run
+        self.strays: dict[str, str] = {}  # role → node of peers with another run_id
         self.create_subscription(String, wire.READY, self._on_ready, wire.LATCHED_QOS)
         self.motors_topic = self.resolve_topic_name(wire.MOTORS)
         self.cmd_topic = self.resolve_topic_name(wire.CMD_POSITION)
@@ -148,10 +154,21 @@ class PlantNode(SimNode):
         role = data.get("role")
         if not isinstance(role, str):
             return
-        self.ready_roles.add(role)
         if data.get("state") == "running" and self.state == WAITING:
+            # a node already in a run, of this run id or another: a simulation flies here
             self.busy[role] = str(data.get("node", role))
             self._try_start(time.monotonic())
+            return
+        run = str(data.get("run", ""))
+        if self.run_id and run != self.run_id:
+            # a node of another run on this graph: not counted as ready, never waited for;
+            # it refuses to join when it sees this plant's status (SimNode.check_run)
+            if role not in self.strays:
+                self.strays[role] = str(data.get("node", role))
+                self.get_logger().warning(f"ignoring {self.strays[role]}: it belongs to run "
+                                          f"{run or '(no run id)'!r}, not {self.run_id!r}")
+            return
+        self.ready_roles.add(role)
 
     def _on_flight_status(self, msg: String) -> None:
         status = _parse(msg.data)
@@ -259,7 +276,8 @@ class PlantNode(SimNode):
         self.get_logger().info(f"starting the run {now - self._created:.2f} s after start-up "
                                f"(plan {self.plan.name}, real-time factor "
                                f"{self.rtf:g}{' = as fast as possible' if not self.rtf else ''})")
-        self.send_json(self.pub_status, {"state": "running", "tick": 0, "t": 0.0})
+        self.send_json(self.pub_status, {"state": "running", "run": self.run_id, "tick": 0,
+                                         "t": 0.0})
         self._wall0 = time.perf_counter()
         self._publish_tick()
 
@@ -285,7 +303,8 @@ class PlantNode(SimNode):
         was_running = self.state == RUNNING
         self.state = ENDED
         self.wall_time = time.perf_counter() - self._wall0 if was_running else 0.0
-        status = {"state": "ended", "cause": cause.value, "reason": reason, "tick": self.k,
+        status = {"state": "ended", "run": self.run_id, "cause": cause.value,
+                  "reason": reason, "tick": self.k,
                   "t": round(self.k * self.dt, 9), "wall_time": self.wall_time,
                   "resends": self.resends, "published": dict(self.published)}
         self.end_status = status

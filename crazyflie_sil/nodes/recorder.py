@@ -195,6 +195,8 @@ class RecorderNode(SimNode):
                 parsed = {}
             if not isinstance(parsed, dict):
                 parsed = {}
+            if rel == wire.PLANT_STATUS and not self.check_run(parsed):
+                return  # another run's plant: refused (check_run), not recorded
             t = self.latest_t
             if isinstance(parsed.get("t"), (int, float)):
                 t = int(round(parsed["t"] / self.dt)) * self.dt_ns

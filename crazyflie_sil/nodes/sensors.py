@@ -56,8 +56,8 @@ class SensorsNode(SimNode):
         self._try()
 
     def _try(self) -> None:
-        if self._held is None or not self.gate_open():
-            return  # readers not matched yet: the plant re-sends t_0
+        if self._held is None or not self.may_run():
+            return  # readers not matched, or the run not seen yet: the plant re-sends t_0
         k, pose, twist = self._held
         quat = (pose[6], pose[3], pose[4], pose[5])
         sensors = self.sensors
@@ -73,6 +73,9 @@ class SensorsNode(SimNode):
         self.last = k
         self._held = None
         self.note_input()  # the first: a plant started after this one refuses to run
+
+    def on_run_seen(self) -> None:
+        self._try()
 
     def _housekeeping(self) -> None:
         if not self._started and self._held is not None:

@@ -53,8 +53,8 @@ def run_record_fields(cfg: RunConfig, plan: FlightPlan, phase: str,
         "profile": cfg.profile,
         "plan": plan.name,
         "seed": cfg.seed,
-        "config_yaml": yamlio.dump(config),
-        "result_yaml": yamlio.dump(result) if result else "",
+        "config_yaml": yamlio.dump_record(config),
+        "result_yaml": yamlio.dump_record(result) if result else "",
     }
 
 
