@@ -1,7 +1,7 @@
 """``crazyflie-sil``: fly a plan (fast path or node graph), and the tools around a run.
 
-A sequence plan (a ``sequence:`` key) flies on ``--fast`` only, for now: the node graph,
-``sweep`` and ``tune`` refuse it (exit 2).
+A sequence plan (a ``sequence:`` key) flies on ``--fast``, ``sweep`` and ``tune`` (the
+reference core); the node graph refuses it for now (exit 2).
 
 Exit codes: 0 the flight completed, 1 it ended crashed or timed out, 2 bad input (the
 message names the field), 130 interrupted (SIGINT, Ctrl-C), 143 terminated (SIGTERM); an

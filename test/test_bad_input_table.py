@@ -185,6 +185,8 @@ SWEEP_TUNE: list[tuple[str, list[str], str]] = [  # id, arguments, field named
                            "posCtlPid.yKp=1:3"], "--bounds"),
     ("tune_population", ["tune", "--params", "posCtlPid.xKp", "--population", "1"],
      "--population"),
+    ("tune_population_4", ["tune", "--params", "posCtlPid.xKp,posCtlPid.yKp",
+                           "--population", "4"], "--population"),
     ("tune_generations", ["tune", "--params", "posCtlPid.xKp", "--generations", "-1"],
      "--generations"),
     ("tune_cutoff", ["tune", "--params", "posCtlPid.xKp", "--cutoff", "0"], "--cutoff"),

@@ -5,7 +5,6 @@ seed give the same bag; every other caller refuses a sequence plan naming ``--pl
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
@@ -29,7 +28,6 @@ from crazyflie_sil.sensing.estimator import OdomFields
 from crazyflie_sil.sim import fast
 from crazyflie_sil.sim.fast import BOOT_MS, run_fast
 from crazyflie_sil.sim.onboard import OnboardStabilizer
-from crazyflie_sil.tuning.common import load_setup
 from crazyflie_sil.yamlio import load as yaml_load
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -236,25 +234,20 @@ def test_cli_fly_fast_flies_a_sequence_plan(tmp_path, capsys):
     assert rc == 0 and "status: complete" in out and "flight time: 8.000 s" in out
 
 
-@pytest.mark.parametrize("argv", [
-    ["fly", "--inprocess"], ["fly"], ["sweep", "--grid", "posCtlPid.xKp=1:2:2"], ["tune"]],
-    ids=["inprocess", "multiprocess", "sweep", "tune"])
-def test_other_callers_refuse_a_sequence_plan(tmp_path, capsys, argv):
+@pytest.mark.parametrize("argv", [["fly", "--inprocess"], ["fly"]],
+                         ids=["inprocess", "multiprocess"])
+def test_the_node_graph_refuses_a_sequence_plan(tmp_path, capsys, argv):
     out = tmp_path / "run"
     rc = cli.main([*argv, "--plan", str(PLANS / "figure8.yaml"), "--out", str(out)])
     err = capsys.readouterr().err.strip()
     assert rc == 2
     assert err.count("\n") == 0
     assert err.startswith("crazyflie-sil: error: --plan: ")
-    assert err.endswith("sequence plans fly on --fast for now")
+    assert err.endswith("sequence plans fly on --fast, sweep and tune for now")
     assert not out.exists()  # refused before anything was made
 
 
-def test_load_setup_and_run_graph_refuse_a_sequence_plan():
-    args = argparse.Namespace(overrides=[], profile="lab4", firmware=None,
-                              plan=str(PLANS / "figure8.yaml"))
-    with pytest.raises(ConfigError, match="^--plan: .*sequence plans fly on --fast"):
-        load_setup(args)
+def test_run_graph_refuses_a_sequence_plan():
     from crazyflie_sil.launch import run_graph
 
     cfg, plan = _setup(PLANS / "figure8.yaml")

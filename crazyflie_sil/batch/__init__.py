@@ -22,6 +22,11 @@ the same dicts (tested):
 
 ``"auto"`` takes the kernel when :func:`compiled_available`, else says once why not and
 flies the reference.
+
+A sequence plan's flights fly on the reference core (the kernel does not fly them yet; said
+once when another engine was asked), with no waypoints or overshoot in their summaries but
+their tracking metrics (``tracking_rms``, ``tracking_max``, ``tracked_ticks``:
+:class:`~.summaries.TrackingProbe`), which ``sweep`` and ``tune`` minimise for them.
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ from typing import Any
 
 from crazyflie_sil.config import RunConfig
 from crazyflie_sil.flight.plan import FlightPlan
+from crazyflie_sil.flight.sequence import SequencePlan
 
 from .summaries import ProgressFn, check_seeds, flight_params, summary_metrics
 
@@ -84,7 +90,8 @@ def pick_engine(engine: str) -> str:
     return "reference"
 
 
-def run_batch(cfg: RunConfig, plan: FlightPlan, params: Sequence[Mapping[str, float]],
+def run_batch(cfg: RunConfig, plan: FlightPlan | SequencePlan,
+              params: Sequence[Mapping[str, float]],
               seeds: Sequence[int], *, workers: int | None = None,
               progress: ProgressFn | None = None,
               engine: str = "auto") -> list[dict[str, Any]]:
@@ -113,14 +120,18 @@ def run_batch(cfg: RunConfig, plan: FlightPlan, params: Sequence[Mapping[str, fl
     trees = [flight_params(cfg, plan, p) for p in params]
     if not seeds:
         return []
-    if pick_engine(engine) == "compiled":
+    if isinstance(plan, SequencePlan):
+        from crazyflie_sil.sim.fast import sequence_engine
+
+        sequence_engine(engine)  # the reference core, said once if another was asked
+    elif pick_engine(engine) == "compiled":
         from .compiled import CompiledEngine
 
         threads = None if workers is None else max(1, int(workers))
         return CompiledEngine(cfg, plan, params, seeds, threads=threads,
                               trees=trees).run(progress)
-    out = [_fly_reference(cfg, plan, p, t, s) for p, t, s in zip(params, trees, seeds,
-                                                                  strict=True)]
+    fly = _fly_sequence if isinstance(plan, SequencePlan) else _fly_reference
+    out = [fly(cfg, plan, p, t, s) for p, t, s in zip(params, trees, seeds, strict=True)]
     if progress is not None:
         progress(len(seeds), len(seeds), max(r["ticks"] for r in out) - 1)
     return out
@@ -140,4 +151,23 @@ def _fly_reference(cfg: RunConfig, plan: FlightPlan, overrides: dict[str, float]
     out.update(seed=seed, params=dict(overrides),
                **summary_metrics(probe.overshoot, probe.xy2max,
                                  result.reason if result.status == "crashed" else None))
+    return out
+
+
+def _fly_sequence(cfg: RunConfig, plan: SequencePlan, overrides: dict[str, float],
+                  tree: dict[str, float], seed: int) -> dict[str, Any]:
+    """One sequence-plan flight's summary on the reference core: the fields of a waypoint
+    flight's (no waypoints, no overshoot) plus its tracking metrics (``TrackingProbe``)."""
+    from crazyflie_sil.sim.fast import fly_sequence
+
+    from .summaries import TrackingProbe
+
+    probe = TrackingProbe()
+    result = fly_sequence(dataclasses.replace(cfg, seed=seed, firmware_params=tree), plan,
+                          probe)
+    out = {k: v for k, v in result.to_dict().items() if k != "bag"}
+    out.update(seed=seed, params=dict(overrides),
+               **summary_metrics((), probe.xy2max,
+                                 result.reason if result.status == "crashed" else None),
+               **probe.metrics())
     return out

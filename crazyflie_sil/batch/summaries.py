@@ -16,10 +16,11 @@ import numpy as np
 from crazyflie_sil.config import RunConfig
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.firmware import default_params, validate_params
+from crazyflie_sil.firmware.setpoint import Mode
 from crazyflie_sil.flight.plan import FlightPlan
 from crazyflie_sil.sim.timing import timing
 
-__all__ = ["ProgressFn", "check_seeds", "crash_reason", "flight_params",
+__all__ = ["ProgressFn", "TrackingProbe", "check_seeds", "crash_reason", "flight_params",
            "flight_summary", "summary_metrics", "waypoint_directions"]
 
 # crash codes (Plant._check_crash order), as the kernel reports them
@@ -163,3 +164,49 @@ class MetricsProbe:
         """The crashed state was never measured: count its attitude."""
         self.xy2max = max(self.xy2max,
                           quaternion[1] * quaternion[1] + quaternion[2] * quaternion[2])
+
+
+_XYZ_ABS = (Mode.ABS, Mode.ABS, Mode.ABS)  # setpoint_t's x, y, z modes (its first three)
+
+
+class TrackingProbe:
+    """The batch metrics of a sequence plan's flight (reference core; its duration is the
+    plan's, so how well it tracks is what gains change): the distance from the ground truth
+    to the position setpoint the controller flies, on the position ticks from the first
+    command on where x, y and z are all absolute (a velocity or attitude stream has no
+    position to track), and the largest qx² + qy² (tilt)."""
+
+    __slots__ = ("sum2", "n", "max2", "xy2max")
+
+    def __init__(self) -> None:
+        self.sum2 = 0.0
+        self.n = 0
+        self.max2 = 0.0
+        self.xy2max = 0.0
+
+    def tick(self, position: Sequence[float], quaternion: Sequence[float], setpoint: Any,
+             flying: bool, position_tick: bool) -> None:
+        """Plant tick ``k``'s truth and the setpoint the controller flew on it."""
+        xy2 = quaternion[1] * quaternion[1] + quaternion[2] * quaternion[2]
+        if xy2 > self.xy2max:
+            self.xy2max = xy2
+        if position_tick and flying and setpoint.mode[:3] == _XYZ_ABS:
+            sp = setpoint.position
+            d2 = ((position[0] - float(sp[0])) ** 2 + (position[1] - float(sp[1])) ** 2
+                   + (position[2] - float(sp[2])) ** 2)
+            self.sum2 += d2
+            self.n += 1
+            if d2 > self.max2:
+                self.max2 = d2
+
+    def crashed(self, quaternion: Sequence[float]) -> None:
+        """The crashed state was never measured: count its attitude."""
+        self.xy2max = max(self.xy2max,
+                          quaternion[1] * quaternion[1] + quaternion[2] * quaternion[2])
+
+    def metrics(self) -> dict[str, Any]:
+        """``tracking_rms``/``tracking_max`` in m (None when nothing was tracked) and the
+        number of position ticks they cover."""
+        rms = round(math.sqrt(self.sum2 / self.n), 6) if self.n else None
+        peak = round(math.sqrt(self.max2), 6) if self.n else None
+        return {"tracking_rms": rms, "tracking_max": peak, "tracked_ticks": self.n}

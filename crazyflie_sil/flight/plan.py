@@ -151,7 +151,7 @@ def load_plan(spec: str | Path, bbox_xy: float = 10.0,
     return plan_from_dict(data, str(path), bbox_xy, bbox_z)
 
 
-SEQUENCE_FAST_ONLY = "sequence plans fly on --fast for now"
+SEQUENCE_FAST_ONLY = "sequence plans fly on --fast, sweep and tune for now"
 """Why a caller other than the fast path's reference core refuses a sequence plan."""
 
 

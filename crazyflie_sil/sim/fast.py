@@ -59,7 +59,7 @@ from typing import Any
 import numpy as np
 
 from crazyflie_sil.batch import ENGINES, pick_engine
-from crazyflie_sil.batch.summaries import MetricsProbe
+from crazyflie_sil.batch.summaries import MetricsProbe, TrackingProbe
 from crazyflie_sil.config import RunConfig
 from crazyflie_sil.firmware.controller import POSITION_DIVIDER, RATE_MAIN_LOOP
 from crazyflie_sil.flight.commander import COMPLETE, Commander
@@ -115,7 +115,7 @@ COMMAND_TICK = POSITION_DIVIDER / RATE_MAIN_LOOP
 _SEQUENCE_WARNED = False
 
 
-def _sequence_engine(engine: str) -> None:
+def sequence_engine(engine: str) -> None:
     """A sequence plan flies on the reference core: say so once when another was asked."""
     global _SEQUENCE_WARNED
     if engine not in ENGINES:
@@ -133,7 +133,7 @@ def run_fast(cfg: RunConfig, plan: FlightPlan | SequencePlan, out: Path | str | 
     ``engine``: ``"auto"``, ``"compiled"`` or ``"reference"`` (module docstring); a
     sequence plan always flies on the reference core."""
     if isinstance(plan, SequencePlan):
-        _sequence_engine(engine)
+        sequence_engine(engine)
     log = TickLog(Path(out), cfg, plan, namespace) if (record and out is not None) else None
     try:
         if isinstance(plan, SequencePlan):
@@ -151,6 +151,13 @@ def fly_reference(cfg: RunConfig, plan: FlightPlan, probe: MetricsProbe | None =
     """One unrecorded flight on the reference core (the batch's fallback; waypoint plans
     only: a sequence plan is refused naming ``plan``, the batch does not fly them yet)."""
     return _run_reference(cfg, waypoint_plan(plan, "plan"), None, probe)
+
+
+def fly_sequence(cfg: RunConfig, plan: SequencePlan, probe: TrackingProbe | None = None
+                 ) -> RunResult:
+    """One unrecorded flight of a sequence plan on the reference core (the batch's flights
+    of sequence plans: the kernel does not fly them yet)."""
+    return _run_sequence(cfg, plan, None, probe)
 
 
 def _result(summary: dict[str, Any], wall: float) -> RunResult:
@@ -357,9 +364,11 @@ def _sequence_status_text(status: Status, t: float) -> str:
     return json.dumps({"status": Status(status).value, "t": round(t, 6)})
 
 
-def _run_sequence(cfg: RunConfig, plan: SequencePlan, log: TickLog | None) -> RunResult:
+def _run_sequence(cfg: RunConfig, plan: SequencePlan, log: TickLog | None,
+                  probe: TrackingProbe | None = None) -> RunResult:
     """A sequence plan on the reference core (module docstring, "Sequence-plan time"): plant,
-    sensors, the firmware's stabilizer fed by the ground station, recorded into ``log``."""
+    sensors, the firmware's stabilizer fed by the ground station, recorded into ``log``
+    (``probe``: the batch's tracking metrics)."""
     dt = cfg.vehicle.dt
     tm = timing(dt)
     n = tm.firmware_per_plant
@@ -393,6 +402,8 @@ def _run_sequence(cfg: RunConfig, plan: SequencePlan, log: TickLog | None) -> Ru
             pwm = control(k, est, ground)
             if ground.started:
                 status = Status.FLYING
+            if probe is not None:
+                probe.tick(pos, quat, stab.setpoint, ground.started, position_tick)
             if log is not None:
                 setpoint = velocity_sp = None
                 if position_tick:
@@ -422,6 +433,8 @@ def _run_sequence(cfg: RunConfig, plan: SequencePlan, log: TickLog | None) -> Ru
             k += 1
             if end is not None:
                 status, reason = end.status, end.reason
+                if probe is not None:
+                    probe.crashed(plant.quaternion)
                 break
         done = True
         if log is not None:

@@ -11,7 +11,8 @@ from typing import Any
 
 from crazyflie_sil.config import RunConfig, load_config, parse_overrides
 from crazyflie_sil.errors import ConfigError
-from crazyflie_sil.flight.plan import FlightPlan, load_plan, waypoint_plan
+from crazyflie_sil.flight.plan import FlightPlan, load_plan
+from crazyflie_sil.flight.sequence import SequencePlan
 from crazyflie_sil.sim.fast import RunResult, run_fast
 from crazyflie_sil.tuning.spec import MAX_FLIGHTS
 
@@ -39,13 +40,15 @@ def add_common_args(p: argparse.ArgumentParser) -> None:
                    help="threads flying the batch (default: one per core)")
 
 
-def load_setup(args: argparse.Namespace) -> tuple[RunConfig, FlightPlan, dict[str, Any]]:
-    """(base config, plan, overrides) exactly as ``cmd_fly`` builds them; a sequence plan is
-    refused (ConfigError naming ``--plan``: the batch flies waypoint plans only, for now)."""
+def load_setup(args: argparse.Namespace
+               ) -> tuple[RunConfig, FlightPlan | SequencePlan, dict[str, Any]]:
+    """(base config, plan, overrides) exactly as ``cmd_fly`` builds them (a waypoint or a
+    sequence plan: the latter's flights fly the reference core, their cost is the tracking
+    RMS, ``tuning.objective``)."""
     overrides = parse_overrides(args.overrides)
     vehicle = {k: v for k, v in overrides.items() if k.startswith("vehicle.")}
     base = load_config(args.profile, args.firmware, 0, vehicle)
-    plan = waypoint_plan(load_plan(args.plan, base.vehicle.bbox_xy, base.vehicle.bbox_z))
+    plan = load_plan(args.plan, base.vehicle.bbox_xy, base.vehicle.bbox_z)
     cfg = load_config(args.profile, args.firmware, 0, overrides, plan.gains)
     return cfg, plan, overrides
 
@@ -64,7 +67,8 @@ def run_dir(args: argparse.Namespace, command: str, marker: str) -> Path:
     return out
 
 
-def record_flight(args: argparse.Namespace, overrides: dict[str, Any], plan: FlightPlan,
+def record_flight(args: argparse.Namespace, overrides: dict[str, Any],
+                  plan: FlightPlan | SequencePlan,
                   params: dict[str, float], seed: int, out: Path) -> RunResult:
     """Fly one flight on the single-drone fast path and record it as a bag in ``out/bag``."""
     cfg = load_config(args.profile, args.firmware, seed, {**overrides, **params}, plan.gains)
@@ -83,12 +87,19 @@ DRONE_S_PER_S_PER_CORE = 4500.0
 9,000-10,000 drone-s/s on 2 cores): for the estimate printed before a sweep or tune."""
 
 
-def estimate_text(n_flights: int, max_sim_s: float) -> str:
-    """"up to about 3 min" for ``n_flights`` of at most ``max_sim_s`` simulated seconds."""
+SEQUENCE_DRONE_S_PER_S = 4.0
+"""A sequence plan's flights on the reference core, one after the other (one core): about
+4-5 simulated s per wall s here."""
+
+
+def estimate_text(n_flights: int, max_sim_s: float, sequence: bool = False) -> str:
+    """"up to about 3 min" for ``n_flights`` of at most ``max_sim_s`` simulated seconds
+    (``sequence``: a sequence plan's, flown on the reference core)."""
     from crazyflie_sil.batch.compiled import usable_cores
 
-    cores = usable_cores()
-    wall = n_flights * max_sim_s / (DRONE_S_PER_S_PER_CORE * cores)
+    cores = 1 if sequence else usable_cores()
+    rate = SEQUENCE_DRONE_S_PER_S if sequence else DRONE_S_PER_S_PER_CORE * cores
+    wall = n_flights * max_sim_s / rate
     if wall < 120:
         when = f"{wall:.0f} s"
     elif wall < 7200:

@@ -10,6 +10,11 @@ Output in ``--out DIR``:
 * ``points.csv`` — one row per gain point: the robust cost over the seeds (worst flight
   time; ``FAIL_COST`` and up if a seed failed), completed seeds, mean flight time;
 * ``sweep.png`` — heat map of the cost over a 2-parameter grid, otherwise a scatter;
+
+A sequence plan's cost is its tracking RMS (m) instead of its flight time (fixed by its
+steps), and sweep.csv has its ``tracking_rms_m`` and ``tracking_max_m``; its flights fly on
+the reference core, one after the other (the kernel does not fly sequence plans yet).
+
 * ``best_<i>/bag`` — the best few points re-flown with ``run_fast`` on the first seed and
   recorded (their summaries are checked against the batch's: they must be equal).
 """
@@ -28,6 +33,7 @@ import numpy as np
 
 from crazyflie_sil.batch import run_batch
 from crazyflie_sil.errors import ConfigError
+from crazyflie_sil.flight.sequence import SequencePlan
 from crazyflie_sil.interrupts import Interrupted, catch_interrupts, check
 
 from .common import (
@@ -39,7 +45,7 @@ from .common import (
     run_dir,
     write_json,
 )
-from .objective import FAIL_COST, CandidateScore, score
+from .objective import FAIL_COST, CandidateScore, cost_name, score
 from .progress import ProgressBar
 from .spec import (
     GridSpec,
@@ -75,7 +81,8 @@ def add_sweep_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--seeds", default="0", help="noise seeds: '0', '0,1,2' or '0-3'")
     p.add_argument("--best", type=int, default=3, help="best points to record as bags")
     p.add_argument("--robust", choices=("max", "mean"), default="max",
-                   help="cost over seeds: worst (default) or mean flight time")
+                   help="cost over seeds: worst (default) or mean flight time (a sequence "
+                   "plan's: tracking RMS)")
     p.set_defaults(func=cmd_sweep)
     return p
 
@@ -83,6 +90,8 @@ def add_sweep_parser(subparsers: Any) -> argparse.ArgumentParser:
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Run the sweep; 0 if at least one point completed on every seed, else 1."""
     cfg, plan, overrides = load_setup(args)
+    sequence = isinstance(plan, SequencePlan)
+    what, unit = cost_name(plan)
     variant = cfg.firmware_variant
     specs = parse_grid(args.grid, variant, allow_no_count=args.random is not None)
     if args.max_flights < 1:
@@ -101,14 +110,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     flight_seeds = [s for _ in points for s in seeds]
     print(f"sweep: plan {plan.name}, profile {cfg.profile}, firmware {variant}: "
           f"{len(points)} points x {len(seeds)} seeds = {len(params)} flights, at most "
-          f"{plan.timeout:g} s simulated each: {estimate_text(len(params), plan.timeout)}",
+          f"{plan.timeout:g} s simulated each: "
+          f"{estimate_text(len(params), plan.timeout, sequence)}; cost = {args.robust} "
+          f"{what} ({unit})",
           file=sys.stderr)
     names = [s.name for s in specs]
     summaries: list[dict[str, Any]] = []
     bar = ProgressBar("sweep", dt=cfg.vehicle.dt)
     done_before = 0
     with catch_interrupts(exiting=True), (out / "sweep.csv").open("w", newline="") as fh:
-        flights = _flights_writer(fh, names, len(plan.waypoints))
+        flights = _flights_writer(fh, names, len(getattr(plan, "waypoints", ())), sequence)
         try:
             for lo in range(0, len(params), BATCH_FLIGHTS):
                 hi = min(lo + BATCH_FLIGHTS, len(params))
@@ -134,6 +145,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     scores = [score(summaries[i * k:(i + 1) * k], args.robust) for i in range(len(points))]
     _write_points(out / "points.csv", names, points, scores)
     plot_sweep(out / "sweep.png", specs, points, scores, grid=args.random is None,
+               label=f"{what} ({unit})",
                title=f"plan {plan.name}, {cfg.profile}, firmware {variant}, "
                f"{args.robust} over {k} seed(s)")
     order = sorted(range(len(points)), key=lambda i: scores[i].cost)
@@ -153,33 +165,40 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                                     "firmware_variant": variant, "grid": list(args.grid),
                                     "random": args.random, "seeds": seeds,
                                     "robust": args.robust, "best": best})
-    _print_best(names, best)
+    _print_best(names, best, unit)
     print(f"sweep: wrote {out / 'sweep.csv'}, {out / 'points.csv'}, {out / 'sweep.png'}")
     return 0 if scores and min(sc.cost for sc in scores) < FAIL_COST else 1
 
 
-def _print_best(names: Sequence[str], best: list[dict[str, Any]]) -> None:
+def _print_best(names: Sequence[str], best: list[dict[str, Any]], unit: str) -> None:
     for b in best:
         gains = ", ".join(f"{n}={b['params'][n]:.4g}" for n in names)
-        cost = "failed" if b["cost"] >= FAIL_COST else f"{b['cost']:.3f} s"
+        cost = "failed" if b["cost"] >= FAIL_COST else f"{b['cost']:.3f} {unit}"
         print(f"  best {b['rank']}: {gains}: {cost}  (bag {b['bag']})")
 
 
-def _flights_writer(fh: Any, names: Sequence[str], n_wp: int
+def _flights_writer(fh: Any, names: Sequence[str], n_wp: int, tracking: bool = False
                     ) -> Callable[[Sequence[dict[str, Any]]], None]:
-    """Write sweep.csv's header to ``fh``; return the function that appends flights."""
+    """Write sweep.csv's header to ``fh``; return the function that appends flights
+    (``tracking``: a sequence plan's, with its tracking columns)."""
     w = csv.writer(fh)
     w.writerow([*names, "seed", "status", "flight_time_s", "max_overshoot_m",
                 *(f"overshoot_wp{i + 1}_m" for i in range(n_wp)), "max_tilt_deg",
-                "restarts", "ticks", "crash_reason"])
+                "restarts", "ticks", "crash_reason",
+                *(("tracking_rms_m", "tracking_max_m") if tracking else ())])
+
+    def blank(x: Any) -> Any:
+        return "" if x is None else x
 
     def write(summaries: Sequence[dict[str, Any]]) -> None:
         for s in summaries:
             w.writerow([*(s["params"][n] for n in names), s["seed"], s["status"],
-                        "" if s["flight_time"] is None else s["flight_time"],
+                        blank(s["flight_time"]),
                         s["max_overshoot"], *s["overshoot"], s["max_tilt_deg"],
                         sum(wp["restarts"] for wp in s["waypoints"]), s["ticks"],
-                        s["crash_reason"] or ""])
+                        s["crash_reason"] or "",
+                        *((blank(s["tracking_rms"]), blank(s["tracking_max"])) if tracking
+                          else ())])
     return write
 
 
@@ -195,7 +214,8 @@ def _write_points(path: Path, names: Sequence[str], points: Sequence[dict[str, f
 
 
 def plot_sweep(path: Path, specs: Sequence[GridSpec], points: Sequence[dict[str, float]],
-               scores: Sequence[CandidateScore], grid: bool, title: str) -> None:
+               scores: Sequence[CandidateScore], grid: bool, title: str,
+               label: str = "flight time (s)") -> None:
     """Heat map (2-parameter grid) or scatter of the cost; failed points drawn as grey x."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -212,7 +232,7 @@ def plot_sweep(path: Path, specs: Sequence[GridSpec], points: Sequence[dict[str,
         z = np.where(ok, cost, np.nan).reshape(len(xs), len(ys)).T
         im = ax.imshow(z, origin="lower", aspect="auto", cmap="viridis",
                        extent=_extent(xs, ys))
-        fig.colorbar(im, ax=ax, label="flight time (s)")
+        fig.colorbar(im, ax=ax, label=label)
         fx = [p[names[0]] for p, o in zip(points, ok, strict=True) if not o]
         fy = [p[names[1]] for p, o in zip(points, ok, strict=True) if not o]
         ax.scatter(fx, fy, marker="x", color="0.5", label="failed on a seed")
@@ -223,19 +243,19 @@ def plot_sweep(path: Path, specs: Sequence[GridSpec], points: Sequence[dict[str,
                     label="best")
     elif len(specs) == 1:
         x = np.array([p[names[0]] for p in points])
-        ax.plot(x[ok], cost[ok], "o-", label="flight time")
+        ax.plot(x[ok], cost[ok], "o-", label=label)
         if (~ok).any():
             top = cost[ok].max() if ok.any() else 1.0
             ax.plot(x[~ok], np.full((~ok).sum(), top), "x", color="0.5",
                     label="failed on a seed")
         ax.set_xlabel(names[0])
-        ax.set_ylabel("flight time (s)")
+        ax.set_ylabel(label)
     else:
         x = np.array([p[names[0]] for p in points])
         y = np.array([p[names[1]] for p in points])
         sc = ax.scatter(x[ok], y[ok], c=cost[ok], cmap="viridis")
         if ok.any():
-            fig.colorbar(sc, ax=ax, label="flight time (s)")
+            fig.colorbar(sc, ax=ax, label=label)
         ax.scatter(x[~ok], y[~ok], marker="x", color="0.5", label="failed on a seed")
         if best is not None and ok[best]:
             ax.plot(x[best], y[best], "r*", ms=14, label="best")

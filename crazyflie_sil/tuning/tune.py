@@ -14,7 +14,9 @@ Method (derivative-free, bounded, batch-friendly):
    seeds with the full plan, and the winner is recorded as a bag with ``run_fast``.
 
 Cost of a candidate: its worst (or mean, ``--robust mean``) flight time over the seeds;
-a crash or a missed waypoint on any seed costs :data:`~.objective.FAIL_COST` and up.
+a crash or a missed waypoint on any seed costs :data:`~.objective.FAIL_COST` and up. A
+sequence plan's cost is its tracking RMS instead (its flight time is its steps'), and its
+search flights are not cut off.
 During the search flights are cut off at ``--cutoff`` seconds (default: twice the
 baseline's worst flight time): a flight still going then cannot beat the baseline, and
 cutting it keeps one slow candidate from holding up a whole generation. Flights that finish
@@ -37,6 +39,7 @@ from crazyflie_sil.batch import flight_params, run_batch
 from crazyflie_sil.config import RunConfig
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.flight.plan import FlightPlan
+from crazyflie_sil.flight.sequence import SequencePlan
 from crazyflie_sil.interrupts import Interrupted, catch_interrupts, check
 
 from .common import (
@@ -48,7 +51,7 @@ from .common import (
     run_dir,
     write_json,
 )
-from .objective import FAIL_COST, CandidateScore, score
+from .objective import FAIL_COST, CandidateScore, cost_name, score
 from .progress import ProgressBar
 from .spec import check_flight_count, parse_bounds, parse_params
 
@@ -116,12 +119,12 @@ class Tuner:
     """Evaluates candidates (dicts of the tuned parameters) over the K seeds, in batches,
     with a cache (DE re-proposes survivors; a flight is never flown twice)."""
 
-    def __init__(self, cfg: RunConfig, plan: FlightPlan, names: Sequence[str],
+    def __init__(self, cfg: RunConfig, plan: FlightPlan | SequencePlan, names: Sequence[str],
                  seeds: Sequence[int], robust: str = "max", workers: int | None = None,
                  verbose: bool = True) -> None:
         self.cfg = cfg
         self.plan = plan
-        self.search_plan: FlightPlan | None = None  # set once the cut-off is known
+        self.search_plan: FlightPlan | SequencePlan | None = None  # set once the cut-off is known
         self.names = list(names)
         self.seeds = list(seeds)
         self.robust = robust
@@ -133,6 +136,7 @@ class Tuner:
         self.history: list[dict[str, Any]] = []
         self.best: tuple[float, dict[str, float]] | None = None
         self.full_plan_summaries: dict[tuple[float, ...], list[dict[str, Any]]] = {}
+        self.unit = cost_name(plan)[1]
 
     def candidate(self, x: Sequence[float]) -> dict[str, float]:
         return {n: float(v) for n, v in zip(self.names, x, strict=True)}
@@ -181,12 +185,12 @@ class Tuner:
             if self.verbose:
                 print(f"tune: batch {self.batches} ({label}): {len(todo)} candidates x "
                       f"{k} seeds in {time.perf_counter() - t0:.1f} s; best so far "
-                      f"{_cost_text(self.best[0])}", file=sys.stderr)
+                      f"{_cost_text(self.best[0], self.unit)}", file=sys.stderr)
         return [self.cache[key] for key in keys]
 
 
-def _cost_text(cost: float) -> str:
-    return "failed" if cost >= FAIL_COST else f"{cost:.3f} s"
+def _cost_text(cost: float, unit: str = "s") -> str:
+    return "failed" if cost >= FAIL_COST else f"{cost:.3f} {unit}"
 
 
 def add_tune_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -213,7 +217,8 @@ def add_tune_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--polish", type=int, default=0, metavar="N",
                    help="Nelder-Mead evaluations after the evolution (default 0)")
     p.add_argument("--cutoff", type=float, default=None, metavar="S",
-                   help="cut search flights off after S s (default 2x the baseline)")
+                   help="cut search flights off after S s (default 2x the baseline; a "
+                   "sequence plan's: its timeout)")
     p.add_argument("--rng-seed", type=int, default=0, help="optimiser seed (default 0)")
     p.set_defaults(func=cmd_tune)
     return p
@@ -229,8 +234,9 @@ def cmd_tune(args: argparse.Namespace) -> int:
     for opt in ("generations", "polish"):
         if getattr(args, opt) < 0:
             raise ConfigError(f"--{opt}", f"must be >= 0, got {getattr(args, opt)}")
-    if args.population is not None and args.population < 2:
-        raise ConfigError("--population", f"must be >= 2, got {args.population}")
+    if args.population is not None and args.population < 5:
+        raise ConfigError("--population", f"must be >= 5 (differential evolution's "
+                          f"smallest), got {args.population}")
     if args.cutoff is not None and not args.cutoff > 0:
         raise ConfigError("--cutoff", f"must be > 0, got {args.cutoff}")
     bounds_given = parse_bounds(args.bounds, variant)
@@ -255,8 +261,9 @@ def cmd_tune(args: argparse.Namespace) -> int:
     seeds = list(range(args.seeds))
     out = run_dir(args, "tune", "tune.json")
     print(f"tune: plan {plan.name}, profile {cfg.profile}, firmware {variant}; "
-          f"{len(names)} parameters, {len(seeds)} seeds, cost = {args.robust} flight time; "
-          f"at most {n_max:,} flights: {estimate_text(n_max, plan.timeout)}",
+          f"{len(names)} parameters, {len(seeds)} seeds, cost = {args.robust} "
+          f"{cost_name(plan)[0]}; at most {n_max:,} flights: "
+          f"{estimate_text(n_max, plan.timeout, isinstance(plan, SequencePlan))}",
           file=sys.stderr)
     tuner = Tuner(cfg, plan, names, seeds, args.robust, args.workers)
     with catch_interrupts(exiting=True):
@@ -266,7 +273,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
         except Interrupted as exc:
             best = tuner.best
             text = ("none yet" if best is None else
-                    f"cost {best[0]:.3f} s with " + ", ".join(
+                    f"cost {_cost_text(best[0], tuner.unit)} with " + ", ".join(
                         f"{n}={v:.4g}" for n, v in best[1].items()))
             print(f"tune: {exc.signame} received after {tuner.flights} flights; best so far: "
                   f"{text}", file=sys.stderr)
@@ -281,14 +288,17 @@ def _tune(args: argparse.Namespace, cfg: Any, plan: Any, overrides: dict[str, An
     # 1. baseline on the full plan
     before = tuner.evaluate([x0], plan=plan, label="baseline")[0]
     cutoff = args.cutoff
-    if cutoff is None:
+    if cutoff is None and isinstance(plan, SequencePlan):
+        cutoff = plan.timeout  # its flights last as long as its steps: nothing to cut
+    elif cutoff is None:
         cutoff = min(plan.timeout, 2.0 * before.cost) if before.ok else plan.timeout
     cutoff = min(cutoff, plan.timeout)
     tuner.search_plan = dataclasses.replace(plan, timeout=cutoff)
     if before.ok and max(before.flight_times) < cutoff:  # valid under the cut-off as well
         tuner.cache[tuple(x0)] = before
         tuner.best = (before.cost, tuner.candidate(x0))
-    print(f"tune: before (plan gains): {_times_text(before)}; search flights cut off at "
+    print(f"tune: before (plan gains): {_times_text(before, tuner.unit)}; search flights "
+          f"cut off at "
           f"{cutoff:g} s", file=sys.stderr)
 
     # 2. differential evolution, one batch per generation
@@ -335,8 +345,8 @@ def _tune(args: argparse.Namespace, cfg: Any, plan: Any, overrides: dict[str, An
     }
     write_json(out / "tune.json", result)
     (out / "cflib.txt").write_text("\n".join(lines) + "\n")
-    print(f"plan {plan.name}: before {_times_text(before)}")
-    print(f"plan {plan.name}: after  {_times_text(after)}"
+    print(f"plan {plan.name}: before {_times_text(before, tuner.unit)}")
+    print(f"plan {plan.name}: after  {_times_text(after, tuner.unit)}"
           + ("" if improved else "  (no improvement found: keeping the plan's gains)"))
     print("best gains (cflib):")
     for line in lines:
@@ -370,9 +380,10 @@ def _finalise(tuner: Tuner, plan: FlightPlan, names: Sequence[str], x0: Sequence
     return start, before
 
 
-def _times_text(sc: CandidateScore) -> str:
+def _times_text(sc: CandidateScore, unit: str = "s") -> str:
     times = ", ".join("failed" if t is None else f"{t:.3f}" for t in sc.flight_times)
-    return f"flight times [{times}] s over {sc.seeds} seed(s), cost {_cost_text(sc.cost)}"
+    return (f"flight times [{times}] s over {sc.seeds} seed(s), cost "
+            f"{_cost_text(sc.cost, unit)}")
 
 
 def _score_dict(sc: CandidateScore) -> dict[str, Any]:
