@@ -100,6 +100,7 @@ class Stream:
     latched: bool = False    # latched QoS (a late joiner gets it) instead of the stream QoS
     recorded: bool = True    # in every bag of a run
     graph_only: bool = False  # only the node graph has it (its bags, not the fast path's)
+    plans: str = ""          # "" every plan; "sequence": sequence plans' runs only
     load: tuple[tuple[str, str], ...] = ()  # (message slot or "*", FlightData series name)
     why: str = ""
 
@@ -110,10 +111,15 @@ class Stream:
         ns = namespace.strip("/")
         return f"/{ns}/{self.topic}" if ns else f"/{self.topic}"
 
+    def in_plan(self, sequence: bool) -> bool:
+        """Whether a run of a waypoint (``sequence`` False) or a sequence plan has it."""
+        return not self.plans or (self.plans == "sequence") == sequence
+
     @property
     def per_tick(self) -> bool:
-        """Carried by the per-tick telemetry (TICK or POSITION_TICK)."""
-        return self.rate in (TICK, POSITION_TICK)
+        """Carried by the per-tick telemetry (TICK or POSITION_TICK; a JSON string such as
+        ``commands`` is node-graph plumbing, never telemetry)."""
+        return self.rate in (TICK, POSITION_TICK) and self.msgtype != STRING
 
     def frame_id(self, base_frame: str) -> str:
         return base_frame if self.frame == BASE else self.frame
@@ -157,7 +163,19 @@ _TABLE = (
            (_f("setpoint", "position", 4, "setpoint_xyz"),
             _f("setpoint", "orientation", 4, "setpoint_yaw")),
            WORLD_FRAME, load=(("*", "setpoint"),),
-           why="the commander's setpoint (x, y, z, yaw_deg); yaw as a quaternion"),
+           why="the commander's setpoint (x, y, z, yaw_deg); yaw as a quaternion. In a "
+               "sequence plan's run the controller publishes it: the position and yaw of "
+               "the setpoint the drone's commander handed its controller (whatever its "
+               "modes), and nobody but the recorder reads it"),
+    Stream("commands", "commands", STRING, POSITION_TICK, "commander", ("controller", "plant"),
+           latched=False, recorded=False, graph_only=True, plans="sequence",
+           why="a sequence plan's ground station → drone: JSON {tick, t, commands: [{ms, "
+               "plan_t, name, args}]} on every position tick (an empty list most ticks; "
+               "the lockstep waits for it), each command a Stabilizer method with cflib's "
+               "arguments, due at firmware millisecond ms"),
+    Stream("events", "events", STRING, ON_CHANGE, "controller", (), plans="sequence",
+           why="the drone's answer to each command it was sent: JSON {t, plan_t, command, "
+               "args, accepted, reason, planner}, logged at the tick it was handled"),
     Stream("velocity_setpoint", "controller/velocity_setpoint", VECTOR3_STAMPED, POSITION_TICK,
            "controller", (), (_f("velocity_setpoint", "vector", 3),), WORLD_FRAME,
            load=(("vector", "velocity_sp"),),
@@ -226,9 +244,11 @@ class _Streams:
     def __len__(self) -> int:
         return len(self._table)
 
-    def recorded(self, graph: bool) -> tuple[Stream, ...]:
-        """What a bag holds: the fast path's (``graph`` False) or the node graph's."""
-        return tuple(s for s in self._table if s.recorded and (graph or not s.graph_only))
+    def recorded(self, graph: bool, sequence: bool = False) -> tuple[Stream, ...]:
+        """What a bag holds: the fast path's (``graph`` False) or the node graph's, for a
+        waypoint or a ``sequence`` plan."""
+        return tuple(s for s in self._table if s.recorded and (graph or not s.graph_only)
+                     and s.in_plan(sequence))
 
     def per_tick(self) -> tuple[Stream, ...]:
         return tuple(s for s in self._table if s.per_tick)

@@ -51,6 +51,8 @@ class Topics:
         ns = self.namespace.strip("/")
         return f"{ns}/base_link" if ns else "base_link"
 
-    def all(self) -> dict[str, str]:
-        """Every topic of a fast-path bag → its message type, in recording order."""
-        return {s.absolute(self.namespace): s.msgtype for s in STREAMS.recorded(graph=False)}
+    def all(self, sequence: bool = False) -> dict[str, str]:
+        """Every topic of a fast-path bag (of a ``sequence`` plan's run) → its message type,
+        in recording order."""
+        return {s.absolute(self.namespace): s.msgtype
+                for s in STREAMS.recorded(graph=False, sequence=sequence)}

@@ -20,13 +20,15 @@ from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.flight.plan import load_plan
 from crazyflie_sil.flight.sequence import (
     SequencePlan,
+    commands,
     flight_time,
     sequence_plan_from_dict,
     step_times,
 )
 from crazyflie_sil.sensing.estimator import OdomFields
 from crazyflie_sil.sim import fast
-from crazyflie_sil.sim.fast import BOOT_MS, run_fast
+from crazyflie_sil.sim.fast import run_fast
+from crazyflie_sil.sim.ground import BOOT_MS
 from crazyflie_sil.sim.onboard import OnboardStabilizer
 from crazyflie_sil.yamlio import load as yaml_load
 
@@ -74,18 +76,17 @@ def test_each_shipped_sequence_plan_completes_recorded(tmp_path, path):
         assert series is not None and len(series.t)
     assert len(data.truth) == result.ticks
     assert data.series["thrust"].v.shape == (result.ticks, 1)
-    # one flight_status line per command the drone handled, then the end
-    texts = [e.status for e in data.status]
-    assert texts[-1] == "complete" and set(texts[:-1]) == {"flying"}
-    assert data.status[0].t == pytest.approx(BOOT_S)  # plan t = 0 at firmware 3000 ms
+    # flight_status: the end; events: one line per command the drone handled
+    assert [e.status for e in data.status] == ["complete"]
     assert data.status[-1].t == pytest.approx(BOOT_S + end_s)
     raw, _, _ = read_raw(bag)
-    lines = [json.loads(decode_string(raw["/cf1/flight_status"].message(i)))
-             for i in range(len(raw["/cf1/flight_status"]))]
-    events = lines[:-1]
-    assert events and all(e["accepted"] for e in events), [e for e in events
-                                                           if not e["accepted"]]
-    assert events[0]["plan_t"] == 0.0 and events[0]["t"] == BOOT_S
+    events = [json.loads(decode_string(raw["/cf1/events"].message(i)))
+              for i in range(len(raw["/cf1/events"]))]
+    assert len(events) == len(commands(plan, 0.01))
+    assert all(e["accepted"] for e in events), [e for e in events if not e["accepted"]]
+    assert events[0]["plan_t"] == 0.0 and events[0]["t"] == BOOT_S  # firmware 3000 ms
+    assert [e["command"] for e in events] == [c.name for c in commands(plan, 0.01)]
+    assert raw["/cf1/events"].t_ns[0] == round(BOOT_S * 1e9)  # logged when handled
     # before the first command the vehicle sits on the ground, motors off
     before = data.motors.t < BOOT_S
     assert before.any() and np.all(data.motors.v[before] == 0.0)

@@ -37,7 +37,10 @@ def test_topics_are_the_table_in_a_namespace():
         assert getattr(t, s.key) == (s.topic if s.topic.startswith("/") else f"/cf2/{s.topic}")
     assert t.clock == "/clock" and t.odom == "/cf2/odom" and t.base_frame == "cf2/base_link"
     assert list(t.all()) == [s.absolute("cf2") for s in STREAMS if s.recorded
-                             and not s.graph_only]
+                             and not s.graph_only and not s.plans]
+    assert list(t.all(sequence=True)) == [s.absolute("cf2") for s in STREAMS if s.recorded
+                                          and not s.graph_only]
+    assert "/cf2/events" in t.all(sequence=True) and "/cf2/events" not in t.all()
     assert "/cf2/plant/status" not in t.all() and "/cf2/graph/ready" not in t.all()
     with pytest.raises(AttributeError, match="no stream 'odometry'"):
         _ = t.odometry

@@ -21,34 +21,18 @@ yet; ``"auto"``/``"compiled"`` say so once and fly the reference). Its loop is t
 the controller, and a ground station that sends each command of
 ``commands(plan, tick=0.01)`` between the firmware ticks when its time comes.
 
-**Sequence-plan time.** Plan time 0 is firmware time :data:`BOOT_MS` (3000 ms: plant tick
-``3000 ms / dt``, simulated t = 3 s): the vehicle sits on the ground, motors off (the boot
-null setpoint), for 3 s before the first step, on both firmware variants. Why: on 2021.06
-the high-level commander reaches the controller only after 2000 ms of firmware time (the
-boot setpoint's watchdog, ``firmware/stabilizer.py``), so a takeoff sent earlier would fly
-from there with its plan already under way; one delay for both variants keeps their flights
-comparable. A command at plan time ``t`` (a multiple of 10 ms) is sent with
-``now_ms = BOOT_MS + 1000 t`` — between firmware ticks ``now_ms`` and ``now_ms + 1``, i.e.
-before the plant tick that starts with firmware tick ``now_ms + 1``. The flight ends:
-
-* ``complete`` on the plant tick at simulated ``BOOT_MS + 1000 end_time(plan)`` ms, the one
-  whose firmware ticks follow that millisecond (the end's commands, e.g. a final ``stop``,
-  were sent before it, and it ran), flight time ``flight_time(plan)`` — from the first
-  command to the plan's end, not from t = 0 (the boot delay is not flight time);
-* ``crashed`` on the plant's crash rules, ``timeout`` once simulated time passes
-  ``BOOT_MS + timeout`` (the plan's timeout counts from plan time 0, like its steps), by
-  :func:`~crazyflie_sil.flight.status.end_of_flight` as for waypoint plans.
+Sequence-plan time (the boot delay, when a command reaches the drone, when the flight
+ends) is :mod:`crazyflie_sil.sim.ground`'s, shared with the node graph.
 
 Recorded as for a waypoint plan, with the stabilizer's values: ``cmd_position`` is the
 position and yaw (deg) of the setpoint the controller got at the position tick
-(:attr:`Stabilizer.setpoint`, whatever its modes), ``controller/velocity_setpoint`` that
-setpoint's velocity; ``flight_status`` carries one JSON line per command the drone handled
-(``{"status", "t", "plan_t", "command", "accepted", "reason", "planner"}``) and the end.
+(:attr:`Stabilizer.setpoint`, whatever its modes); ``events`` carries one JSON line per
+command the drone handled (``{"t", "plan_t", "command", "args", "accepted", "reason",
+"planner"}``) and ``flight_status`` the end.
 """
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 import time
@@ -61,17 +45,17 @@ import numpy as np
 from crazyflie_sil.batch import ENGINES, pick_engine
 from crazyflie_sil.batch.summaries import MetricsProbe, TrackingProbe
 from crazyflie_sil.config import RunConfig
-from crazyflie_sil.firmware.controller import POSITION_DIVIDER, RATE_MAIN_LOOP
 from crazyflie_sil.flight.commander import COMPLETE, Commander
 from crazyflie_sil.flight.commander import status_text as flight_status_text
 from crazyflie_sil.flight.plan import FlightPlan, waypoint_plan
-from crazyflie_sil.flight.sequence import SequencePlan, commands, end_time, flight_time
+from crazyflie_sil.flight.sequence import SequencePlan
 from crazyflie_sil.flight.status import Status, end_of_flight, last_tick
 from crazyflie_sil.interrupts import Interrupted, check
 from crazyflie_sil.model import Plant
 from crazyflie_sil.model.frames import rotate_inverse
 from crazyflie_sil.sensing.estimator import Sensors
-from crazyflie_sil.sim.onboard import OnboardController, OnboardStabilizer
+from crazyflie_sil.sim.ground import GroundStation, SequenceClock, Uplink, status_text
+from crazyflie_sil.sim.onboard import OnboardController, OnboardStabilizer, setpoint_of
 from crazyflie_sil.sim.recording import FLUSH_TICKS, TickLog
 from crazyflie_sil.sim.timing import timing
 
@@ -106,12 +90,6 @@ class RunResult:
         }
 
 
-BOOT_MS = 3000
-"""Firmware time (ms, the stabilizer's tick count) of a sequence plan's t = 0 (module
-docstring): the same boot delay on both firmware variants, past 2021.06's 2000 ms."""
-COMMAND_TICK = POSITION_DIVIDER / RATE_MAIN_LOOP
-"""s: the ground station's command tick for sequence plans, the position tick period
-(10 ms, the firmware's 100 Hz high-level commander / position rate)."""
 _SEQUENCE_WARNED = False
 
 
@@ -317,53 +295,6 @@ def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None,
     return result
 
 
-class _GroundStation:
-    """The ground side of a sequence plan: each command, at its firmware millisecond, into
-    the stabilizer (``ground(now_ms)`` of :meth:`OnboardStabilizer.step`); the drone's
-    answers (its event log) become ``flight_status`` lines, handed to the loop by
-    :meth:`drain`."""
-
-    __slots__ = ("stabilizer", "_queue", "_i", "_texts", "first_ms", "dt")
-
-    def __init__(self, onboard: OnboardStabilizer, plan: SequencePlan, dt: float) -> None:
-        self.stabilizer = onboard.stabilizer
-        self._queue = [(BOOT_MS + round(c.t / COMMAND_TICK) * POSITION_DIVIDER, c)
-                       for c in commands(plan, COMMAND_TICK)]
-        self._i = 0
-        self._texts: list[str] = []
-        self.first_ms: int | None = self._queue[0][0] if self._queue else None
-        self.dt = dt
-
-    @property
-    def started(self) -> bool:
-        """True once the first command was sent."""
-        return self._i > 0
-
-    def __call__(self, now_ms: int) -> None:
-        queue, stab = self._queue, self.stabilizer
-        while self._i < len(queue) and queue[self._i][0] <= now_ms:
-            ms, cmd = queue[self._i]
-            self._i += 1
-            try:
-                stab.command(cmd.name, cmd.kwargs, now_ms=now_ms)
-            except ValueError:
-                pass  # refused by the drone's argument checks: its event log says why
-            planner = stab.planner.state.name.lower()
-            for ev in stab.drain_events():
-                self._texts.append(json.dumps({
-                    "status": Status.FLYING.value, "t": round(now_ms / RATE_MAIN_LOOP, 6),
-                    "plan_t": cmd.t, "command": ev.name, "accepted": ev.accepted,
-                    "reason": ev.reason, "planner": planner}))
-
-    def drain(self) -> list[str]:
-        texts, self._texts = self._texts, []
-        return texts
-
-
-def _sequence_status_text(status: Status, t: float) -> str:
-    return json.dumps({"status": Status(status).value, "t": round(t, 6)})
-
-
 def _run_sequence(cfg: RunConfig, plan: SequencePlan, log: TickLog | None,
                   probe: TrackingProbe | None = None) -> RunResult:
     """A sequence plan on the reference core (module docstring, "Sequence-plan time"): plant,
@@ -371,18 +302,16 @@ def _run_sequence(cfg: RunConfig, plan: SequencePlan, log: TickLog | None,
     (``probe``: the batch's tracking metrics)."""
     dt = cfg.vehicle.dt
     tm = timing(dt)
-    n = tm.firmware_per_plant
     plant = Plant(cfg.vehicle)
     plant.reset()
     sensors = Sensors(cfg.sensing, cfg.seed, dt, cfg.vehicle.gravity)
     onboard = OnboardStabilizer(cfg.firmware_variant, cfg.firmware_params, cfg.gyro_lpf_hz,
                                 dt)
     stab, fc = onboard.stabilizer, onboard.fc
-    ground = _GroundStation(onboard, plan, dt)
-    end_ms = BOOT_MS + round(end_time(plan, COMMAND_TICK) / COMMAND_TICK) * POSITION_DIVIDER
-    complete_tick = end_ms // n  # the plant tick whose last firmware tick is end_ms
-    boot_s = BOOT_MS / RATE_MAIN_LOOP
-    max_tick = last_tick(boot_s + plan.timeout, dt)
+    ground = GroundStation(plan, dt)
+    uplink = Uplink(stab)
+    clock = SequenceClock.of(plan, dt)
+    complete_tick, max_tick = clock.complete_tick, clock.max_tick
     timeout_s = plan.timeout
     status = Status.WAITING
     reason = ""
@@ -399,30 +328,30 @@ def _run_sequence(cfg: RunConfig, plan: SequencePlan, log: TickLog | None,
             position_tick = is_position_tick(k)
             linear = rotate_inverse(quat, plant.velocity)
             est = measure(pos, quat, linear, omega)
-            pwm = control(k, est, ground)
-            if ground.started:
+            pwm = control(k, est, uplink)
+            if position_tick:  # what the ground station sends now, handed over in k + 1
+                uplink.receive(ground.due(k))
+            flying = uplink.handed > 0
+            if flying:
                 status = Status.FLYING
             if probe is not None:
-                probe.tick(pos, quat, stab.setpoint, ground.started, position_tick)
+                probe.tick(pos, quat, stab.setpoint, flying, position_tick)
             if log is not None:
-                setpoint = velocity_sp = None
+                setpoint = None
                 if position_tick:
-                    sp = stab.setpoint
-                    p, v = sp.position, sp.velocity
-                    setpoint = (float(p[0]), float(p[1]), float(p[2]), float(sp.attitude[2]))
-                    velocity_sp = (float(v[0]), float(v[1]), float(v[2]))
+                    setpoint = setpoint_of(stab)
                 log.tick(k, position_tick, position=pos, quaternion=quat, linear=linear,
                          omega=omega, rotor_speed=plant.rotor_speed,
                          rotor_thrust=plant.rotor_thrust, est_position=est.position,
                          est_orientation=est.orientation, est_linear=est.linear,
                          est_angular=est.angular, velocity_world=sensors.velocity_world,
-                         setpoint=setpoint, velocity_setpoint=velocity_sp,
+                         setpoint=setpoint, velocity_setpoint=fc.velocity_setpoint,
                          pwm=pwm, attitude_setpoint=fc.attitude_setpoint,
                          rate_setpoint=fc.rate_setpoint, thrust=fc.thrust)
-                for text in ground.drain():
-                    log.status(k, text)
+                for text in uplink.drain():
+                    log.event(k, text)
             else:
-                ground.drain()
+                uplink.drain()
             end = end_of_flight(k, max_tick, k >= complete_tick, "", timeout_s)
             if end is not None:
                 status, reason = end.status, end.reason
@@ -438,7 +367,7 @@ def _run_sequence(cfg: RunConfig, plan: SequencePlan, log: TickLog | None,
                 break
         done = True
         if log is not None:
-            log.status(k, _sequence_status_text(status, k * dt))
+            log.status(k, status_text(status, k * dt))
     except KeyboardInterrupt as exc:  # Ctrl-C / SIGTERM: closed below, then re-raised
         interrupted = exc
         raise
@@ -451,13 +380,8 @@ def _run_sequence(cfg: RunConfig, plan: SequencePlan, log: TickLog | None,
                      else Status.ABORTED.value)
         if interrupted is not None:
             reason = _interrupt_reason(interrupted)
-        if final == Status.COMPLETE:
-            ft: float | None = flight_time(plan, COMMAND_TICK)
-        elif ground.first_ms is not None and ground.started:
-            ft = k * dt - ground.first_ms / RATE_MAIN_LOOP  # from the first command
-        else:
-            ft = None
-        result = RunResult(status=final, flight_time=ft, waypoints=[], ticks=k + 1,
+        result = RunResult(status=final, flight_time=clock.flight_time_at(final, k),
+                           waypoints=[], ticks=k + 1,
                            sim_time=k * dt, wall_time=wall, reason=reason)
         if interrupted is not None:
             _interrupted(interrupted, result, log, k)

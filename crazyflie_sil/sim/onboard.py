@@ -106,3 +106,12 @@ class OnboardStabilizer:
                 ground(tick - 1)
             motors = step(tick, pos, velocity, attitude, gyro)
         return motors
+
+
+def setpoint_of(stabilizer: Stabilizer) -> tuple[float, float, float, float]:
+    """The position and yaw (deg) of the setpoint the stabilizer handed its controller on
+    the last tick, whatever its modes: what a sequence plan's run records as
+    ``cmd_position`` (the fast loop and the controller node alike)."""
+    sp = stabilizer.setpoint
+    p = sp.position
+    return (float(p[0]), float(p[1]), float(p[2]), float(sp.attitude[2]))

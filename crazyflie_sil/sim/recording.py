@@ -24,6 +24,7 @@ from crazyflie_sil.bag import cdr
 from crazyflie_sil.bag.writer import BagWriter
 from crazyflie_sil.config import RunConfig
 from crazyflie_sil.flight.plan import FlightPlan
+from crazyflie_sil.flight.sequence import SequencePlan
 from crazyflie_sil.model.frames import euler_to_quat
 from crazyflie_sil.sensing.estimator import imu_specific_force_many
 from crazyflie_sil.sim.timing import timing
@@ -206,13 +207,14 @@ class TickLog:
         self.dt_ns = timing(cfg.vehicle.dt).dt_ns
         self.writer = BagWriter(out, custom_data=bag_custom_data(cfg, plan))
         self.path = Path(out)
-        self.ids = {name: self.writer.add_topic(name, msgtype)
-                    for name, msgtype in self.topics.all().items()}
+        self.ids = {name: self.writer.add_topic(name, msgtype) for name, msgtype
+                    in self.topics.all(isinstance(plan, SequencePlan)).items()}
         self.encoder = BlockEncoder(namespace, cfg.vehicle.dt, cfg.vehicle.gravity)
         self._buf = bytearray(FLUSH_TICKS * TELEMETRY.itemsize)
         self.rows = np.frombuffer(self._buf, TELEMETRY)  # the block being filled
         self._n = 0  # records in self.rows
         self._status: list[tuple[int, bytes]] = []  # flight_status messages of the block
+        self._events: list[tuple[int, bytes]] = []  # events messages of the block
         self._closed = False
         self.tick: Callable[..., None] = _make_packer(self)
         """``tick(k, position_tick, **fields)``: append tick ``k``'s record, one keyword per
@@ -248,18 +250,25 @@ class TickLog:
         with the block, after its data, so it sits after tick k's messages in the file."""
         self._status.append((k * self.dt_ns, cdr.encode_string(text)))
 
+    def event(self, k: int, text: str) -> None:
+        """An ``events`` line of tick ``k`` (a sequence plan's: a command the drone handled),
+        called after that tick's record is in; written with the block like a status."""
+        self._events.append((k * self.dt_ns, cdr.encode_string(text)))
+
     def flush(self) -> None:
-        if not self._n and not self._status:
+        if not self._n and not self._status and not self._events:
             return
         w = self.writer
         for stream, t, data in self.encoder.encode(self.rows[:self._n]):
             w.write_many(self.ids[stream.absolute(self.topics.namespace)], t, data)
-        status_id = self.ids[self.topics.flight_status]
-        for t_ns, data in self._status:
-            w.write(status_id, t_ns, data)
+        for topic, rare in ((self.topics.events, self._events),
+                            (self.topics.flight_status, self._status)):
+            for t_ns, data in rare:
+                w.write(self.ids[topic], t_ns, data)
         w.flush()
         self._n = 0
         self._status = []
+        self._events = []
 
     @property
     def closed(self) -> bool:
