@@ -1,7 +1,7 @@
 """``crazyflie-sil``: fly a plan (fast path or node graph), and the tools around a run.
 
-A sequence plan (a ``sequence:`` key) flies on ``--fast``, ``sweep`` and ``tune`` (the
-reference core); the node graph refuses it for now (exit 2).
+A sequence plan (a ``sequence:`` key) flies in every mode; on ``--fast``, ``sweep`` and
+``tune`` on the reference core (the compiled kernel does not fly them yet).
 
 Exit codes: 0 the flight completed, 1 it ended crashed or timed out, 2 bad input (the
 message names the field), 130 interrupted (SIGINT, Ctrl-C), 143 terminated (SIGTERM); an
@@ -100,7 +100,7 @@ def _make_run_dir(run_dir: Path, bag: Path) -> None:
 
 def cmd_fly(args: argparse.Namespace) -> int:
     from crazyflie_sil.config import load_config, parse_overrides
-    from crazyflie_sil.flight.plan import load_plan, waypoint_plan
+    from crazyflie_sil.flight.plan import load_plan
     from crazyflie_sil.launch import check_args
 
     try:  # the graph's arguments, checked in every mode (--fast refuses what it refuses)
@@ -113,8 +113,6 @@ def cmd_fly(args: argparse.Namespace) -> int:
     base = load_config(args.profile, args.firmware, args.seed,
                        {k: v for k, v in overrides.items() if k.startswith("vehicle.")})
     plan = load_plan(args.plan, base.vehicle.bbox_xy, base.vehicle.bbox_z)
-    if not args.fast:  # the node graph flies waypoint plans only (for now)
-        waypoint_plan(plan, "--plan")
     cfg = load_config(args.profile, args.firmware, args.seed, overrides, plan.gains)
     run_dir = args.out or _default_run_dir(args.plan)
     bag = None if args.no_record else run_dir / "bag"

@@ -45,7 +45,7 @@ import yaml
 from crazyflie_sil.config import RunConfig
 from crazyflie_sil.domains import check_domain, claim_domain
 from crazyflie_sil.errors import ConfigError
-from crazyflie_sil.flight.plan import FlightPlan, waypoint_plan
+from crazyflie_sil.flight.plan import FlightPlan
 from crazyflie_sil.flight.status import Status, run_status
 from crazyflie_sil.paths import dds_profile_path
 from crazyflie_sil.sim.fast import RunResult
@@ -128,10 +128,8 @@ def run_graph(cfg: RunConfig, plan: FlightPlan, out: Path | None, mode: str = "m
     :class:`GraphError` when a node process fails to start. ``on_started`` (multiprocess)
     is called with the node processes by name once they are started (tests, tools).
     ``domain_id``: None claims a free ROS domain for the run (``extra["domain_id"]`` says
-    which), an id joins that domain. A sequence plan is refused (ConfigError naming
-    ``plan``): the node graph flies waypoint plans only, for now.
+    which), an id joins that domain.
     """
-    waypoint_plan(plan, "plan")
     ns = check_args(mode, executor, dds, real_time_factor, timeout_s, namespace)
     if domain_id is not None:
         try:

@@ -1,5 +1,8 @@
 """The ``commander`` node: the waypoint state machine, wrapping
-:class:`crazyflie_sil.flight.commander.Commander`.
+:class:`crazyflie_sil.flight.commander.Commander` — or, for a sequence plan, the ground
+station (:class:`crazyflie_sil.sim.ground.GroundStation`), which sends the drone on every
+position tick the plan's commands that are due on ``commands`` (JSON; the controller node,
+the drone, hands them to the firmware) and ends the flight at the plan's end.
 
 It reads every ``odom`` stamp (cheap: the stamp only) and, on a position tick, the estimated
 position; it answers with ``cmd_position`` stamped t_k, published *after* a status change of
@@ -14,10 +17,13 @@ import sys
 from typing import Any
 
 from crazyflie_sil.flight.commander import COMPLETE, Commander
+from crazyflie_sil.flight.sequence import SequencePlan
 from crazyflie_sil.flight.status import Status, end_of_flight, last_tick, status_of_cause
 from crazyflie_sil.nodes import wire
 from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimNode, main_for
 from crazyflie_sil.nodes.params import declare_common, declare_plan, declare_timing
+from crazyflie_sil.sim.ground import GroundStation, SequenceClock
+from crazyflie_sil.sim.ground import status_text as ground_status_text
 from crazyflie_sil.streams import STREAMS
 
 
@@ -32,19 +38,26 @@ class CommanderNode(SimNode):
         self.timing = declare_timing(self)
         self.dt = self.timing.dt
         self.plan = declare_plan(self)
-        self.commander = Commander(self.plan, self.dt)
         self.dt_ns = self.timing.dt_ns
-        self.max_tick = last_tick(self.plan.timeout, self.dt)
+        self.sequence = isinstance(self.plan, SequencePlan)
+        self.result: dict[str, Any] | None = None
         self.pub_status = self.publisher_for(STREAMS.flight_status)
         self.pub_result = self.publisher_for(STREAMS.flight_result)
-        self.pub_sp = self.publisher_for(STREAMS.cmd_position)
+        if self.sequence:
+            self.ground = GroundStation(self.plan, self.dt)
+            self.clock = SequenceClock.of(self.plan, self.dt)
+            self.max_tick = self.clock.max_tick
+            self.pub_commands = self.publisher_for(STREAMS.commands)
+        else:
+            self.commander = Commander(self.plan, self.dt)
+            self.max_tick = last_tick(self.plan.timeout, self.dt)
+            self.pub_sp = self.publisher_for(STREAMS.cmd_position)
         self.subscription_for(STREAMS.odom, self._on_odom)
         self.subscribe_plant_status()
         self.announce_ready()
         self.odom_topic = self.resolve_topic_name(wire.ODOM)
         self.last = -1
         self._pending: tuple[int, bytes] | None = None
-        self.result: dict[str, Any] | None = None
         self.steady_timer(HOUSEKEEPING_PERIOD_S * 5, self._housekeeping)
 
     def _on_odom(self, data: bytes) -> None:
@@ -52,7 +65,7 @@ class CommanderNode(SimNode):
         if rem or k <= self.last:
             return
         self.note_input(announce=False)
-        if self.commander.done:
+        if self.result is not None if self.sequence else self.commander.done:
             self.last = k
             return
         if self.timing.is_position_tick(k) and not self.may_run():
@@ -61,6 +74,9 @@ class CommanderNode(SimNode):
         self._tick(k, data)
 
     def _tick(self, k: int, data: bytes) -> None:
+        if self.sequence:
+            self._ground_tick(k)
+            return
         self.last = k
         c = self.commander
         if self.timing.is_position_tick(k):
@@ -76,6 +92,29 @@ class CommanderNode(SimNode):
             self._status(k)
         self._result(end.reason)
 
+    def _ground_tick(self, k: int) -> None:
+        """A sequence plan's tick ``k``: its end (status first), then on a position tick, or
+        on the plan's end tick, the lockstep's ``commands`` message with what is due."""
+        self.last = k
+        clock = self.clock
+        end = end_of_flight(k, self.max_tick, k >= clock.complete_tick, "", self.plan.timeout)
+        if end is not None:
+            self._ground_end(k, end.status, end.reason)
+        position_tick = self.timing.is_position_tick(k)
+        if position_tick or k == clock.complete_tick:
+            due = self.ground.due(k) if position_tick and end is None else []
+            self.pub_commands.send_text(wire.dumps(
+                {"tick": k, "t": round(k * self.dt, 9),
+                 "commands": [c.to_dict() for c in due]}))
+
+    def _ground_end(self, k: int, status: Status, reason: str) -> None:
+        if self.result is None:
+            self.pub_status.send_text(ground_status_text(status, k * self.dt))
+            self.result = {"status": status.value,
+                           "flight_time": self.clock.flight_time_at(status, k),
+                           "waypoints": [], "reason": reason, "commands": self.ground.sent}
+            self.send_json(self.pub_result, self.result)
+
     def _status(self, k: int) -> None:
         # exactly the fast path's text (sim/fast.py records status_text unchanged)
         self.pub_status.send_text(self.commander.status_text(k * self.dt))
@@ -86,6 +125,12 @@ class CommanderNode(SimNode):
             self.send_json(self.pub_result, self.result)
 
     def on_run_end(self, status: dict[str, Any]) -> None:
+        if self.sequence:
+            self._ground_end(int(status.get("tick", self.last)),
+                             status_of_cause(str(status.get("cause")), Status.TIMEOUT),
+                             str(status.get("reason", "")))
+            self.finished = True
+            return
         c = self.commander
         if not c.done:
             tick = int(status.get("tick", self.last))
@@ -112,7 +157,9 @@ class CommanderNode(SimNode):
         launcher stopping the graph), the waypoints flown so far (``partial``), so that an
         interrupted run still prints and records its table."""
         out = super().report()
-        if self.result is None and self.commander.records:
+        if self.sequence:
+            out["result"] = self.result
+        elif self.result is None and self.commander.records:
             out["result"] = {**self.commander.summary(), "reason": "", "partial": True}
         else:
             out["result"] = self.result

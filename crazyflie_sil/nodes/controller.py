@@ -15,9 +15,12 @@ Without a commander (``with_commander: false``) any ``cmd_position`` stamped at 
 t_k is used, so a scripted or hand-typed setpoint works.
 """
 
+import json
 import sys
 from typing import Any
 
+from crazyflie_sil.bag.cdr import decode_string
+from crazyflie_sil.flight.sequence import SequencePlan
 from crazyflie_sil.nodes import wire
 from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimNode, main_for
 from crazyflie_sil.nodes.params import (
@@ -27,7 +30,8 @@ from crazyflie_sil.nodes.params import (
     declare_timing,
 )
 from crazyflie_sil.sensing.estimator import OdomFields
-from crazyflie_sil.sim.onboard import OnboardController
+from crazyflie_sil.sim.ground import Sent, Uplink
+from crazyflie_sil.sim.onboard import OnboardController, OnboardStabilizer, setpoint_of
 from crazyflie_sil.streams import STREAMS as S
 
 
@@ -40,11 +44,9 @@ class ControllerNode(SimNode):
         super().__init__(**node_kwargs)
         self.record, self.with_commander, self.timeout_s = declare_common(self)
         plan = declare_plan(self)
-        self.plan_yaw_deg = plan.yaw_deg
+        self.sequence = isinstance(plan, SequencePlan)
         self.variant, self.firmware_params, gyro = declare_firmware(self, plan)
         self.timing = declare_timing(self)
-        self.onboard = OnboardController(self.variant, self.firmware_params, gyro,
-                                         dt=self.timing.dt)
         self.dt_ns = self.timing.dt_ns
         self.pub_att = self.publisher_for(S.attitude_setpoint)
         self.pub_rate = self.publisher_for(S.rate_setpoint)
@@ -53,11 +55,26 @@ class ControllerNode(SimNode):
         self._thrust_msg = self.enc.packer(S.thrust, "effort")
         self.pub_motors = self.publisher_for(S.motors)
         self.subscription_for(S.odom, self._on_odom)
-        self.subscription_for(S.cmd_position, self._on_setpoint)
+        if self.sequence:  # the drone's commander stage, fed by the ground station
+            self.stabilizer = OnboardStabilizer(self.variant, self.firmware_params, gyro,
+                                                dt=self.timing.dt)
+            self.onboard: OnboardController | OnboardStabilizer = self.stabilizer
+            self.uplink = Uplink(self.stabilizer.stabilizer)
+            self.pub_sp = self.publisher_for(S.cmd_position)
+            self.pub_events = self.publisher_for(S.events)
+            self._batches: dict[int, list[Sent]] = {}
+            self._asap: list[dict[str, Any]] = []
+            self.subscription_for(S.commands, self._on_commands)
+        else:
+            self.plan_yaw_deg = plan.yaw_deg
+            self.onboard = OnboardController(self.variant, self.firmware_params, gyro,
+                                             dt=self.timing.dt)
+            self.subscription_for(S.cmd_position, self._on_setpoint)
         self.subscribe_plant_status()
         self.announce_ready()
         self.odom_topic = self.resolve_topic_name(wire.ODOM)
         self.cmd_topic = self.resolve_topic_name(wire.CMD_POSITION)
+        self.commands_topic = self.resolve_topic_name(S.commands.topic)
         self.last = -1
         self._est: tuple[int, OdomFields] | None = None
         self._setpoints: dict[int, tuple[float, float, float, float]] = {}
@@ -90,7 +107,32 @@ class ControllerNode(SimNode):
         if self._est is not None:
             self._try()
 
+    def _on_commands(self, data: bytes) -> None:
+        """A ``commands`` message: the ground station's batch of a tick (lockstep), or, without
+        a commander in the run, commands to hand the firmware at the next tick."""
+        try:
+            msg = json.loads(decode_string(data))
+            entries = msg["commands"]
+            if not isinstance(entries, list) or not all(isinstance(c, dict) for c in entries):
+                raise TypeError("commands: must be a list of mappings")
+            tick = msg.get("tick")
+            lockstep = self.with_commander and isinstance(tick, int)
+            batch = [Sent.from_dict(c) for c in entries] if lockstep else []
+        except (ValueError, KeyError, TypeError) as exc:
+            self.get_logger().warning(f"ignoring a malformed {self.commands_topic}: {exc!r}")
+            return
+        if not lockstep:
+            self._asap.extend(entries)
+            return
+        if tick > self.last:
+            self._batches[tick] = batch
+            if self._est is not None:
+                self._try()
+
     def _try(self) -> None:
+        if self.sequence:
+            self._try_sequence()
+            return
         if self._est is None:
             return
         k, est = self._est
@@ -130,13 +172,55 @@ class ControllerNode(SimNode):
     def on_run_seen(self) -> None:
         self._try()
 
+    def _try_sequence(self) -> None:
+        """Tick k of a sequence plan's drone: the firmware's stabilizer, handed the commands
+        at their millisecond (:class:`~crazyflie_sil.sim.ground.Uplink`), as the fast loop."""
+        if self._est is None:
+            return
+        k, est = self._est
+        position_tick = self.timing.is_position_tick(k)
+        batch: list[Sent] = []
+        if self.with_commander and position_tick:
+            if k not in self._batches:
+                return  # wait for the ground station's message of this tick
+            batch = self._batches[k]
+        if not self.may_run():
+            return  # readers not matched, or the run not seen yet: the plant re-sends t_0
+        self._batches.pop(k, None)
+        if self._asap:  # a user's commands (no commander): at this tick's first millisecond
+            now_ms = self.timing.firmware_per_plant * k
+            self.uplink.receive([Sent(now_ms, None, str(c.get("name")), c.get("args") or {})
+                                 for c in self._asap])
+            self._asap = []
+        pwm = self.stabilizer.step(k, est, self.uplink)
+        if batch:  # handed over in tick k + 1, as on the fast path
+            self.uplink.receive(batch)
+        fc = self.stabilizer.fc
+        t = k * self.dt_ns
+        enc = self.enc
+        if position_tick:
+            self.pub_vel.send(enc.vector_world(t, fc.velocity_setpoint))
+            self.pub_sp.send(enc.pose_setpoint(t, setpoint_of(self.stabilizer.stabilizer)))
+        self.pub_att.send(enc.vector_world(t, wire.firmware_angles_to_ros(
+            fc.attitude_setpoint)))
+        self.pub_rate.send(enc.vector_body(t, wire.firmware_angles_to_ros(
+            fc.rate_setpoint)))
+        self.pub_thrust.send(self._thrust_msg(t, fc.thrust))
+        self.pub_motors.send(enc.motors(t, pwm))
+        for text in self.uplink.drain():
+            self.pub_events.send_text(text)
+        self.last = k
+        self._est = None
+        self.note_input()  # the first: a plant started after this one refuses to run
+
     def _housekeeping(self) -> None:
         if not self._started and self._est is not None:
             self._try()  # inputs held back by the start gate
         limit = self.input_overdue()
         if limit is not None:
             k = self.last + 1
-            waiting = (self.cmd_topic if self._est is not None and self.with_commander
+            commander_topic = self.commands_topic if self.sequence else self.cmd_topic
+            waiting = (commander_topic if self._est is not None and self.with_commander
                        and self.timing.is_position_tick(k) else self.odom_topic)
             self.fail(f"no {waiting} stamped t={k * self.dt_ns * 1e-9:.3f} s for {limit:g} s "
                       "(wall clock)")

@@ -32,7 +32,8 @@ from crazyflie_sil.config import (
 from crazyflie_sil.errors import ConfigError
 from crazyflie_sil.firmware import VARIANTS, default_params, validate_params
 from crazyflie_sil.firmware.params import param_range
-from crazyflie_sil.flight.plan import FlightPlan, load_plan, waypoint_plan
+from crazyflie_sil.flight.plan import FlightPlan, load_plan
+from crazyflie_sil.flight.sequence import SequencePlan
 from crazyflie_sil.model.vehicle import VehicleParams
 from crazyflie_sil.paths import profile_path
 from crazyflie_sil.sensing.noise import NoiseParams
@@ -170,16 +171,17 @@ def declare_seed(node: Node) -> int:
                    lo=0, hi=2**32 - 1)
 
 
-def declare_plan(node: Node, vehicle: VehicleParams | None = None) -> FlightPlan:
-    """``plan``: A, B (report Tables 4–5) or the path of a waypoint plan YAML (a sequence
-    plan is refused, naming ``plan``: the node graph flies waypoint plans only, for now)."""
+def declare_plan(node: Node, vehicle: VehicleParams | None = None
+                 ) -> FlightPlan | SequencePlan:
+    """``plan``: A, B (report Tables 4–5) or the path of a plan YAML, waypoints or a
+    sequence."""
     spec = declare(node, "plan", "A", "flight plan: A, B or a plan YAML path")
     bbox = (vehicle.bbox_xy, vehicle.bbox_z) if vehicle is not None else (10.0, 10.0)
-    return waypoint_plan(load_plan(spec, *bbox), "plan")
+    return load_plan(spec, *bbox)
 
 
-def declare_firmware(node: Node, plan: FlightPlan | None) -> tuple[str, dict[str, float],
-                                                                    float]:
+def declare_firmware(node: Node, plan: FlightPlan | SequencePlan | None
+                     ) -> tuple[str, dict[str, float], float]:
     """``firmware_variant``, ``gyro_lpf_hz`` and every firmware parameter of that variant.
 
     Precedence: firmware default < the plan's gains (when ``plan_gains`` is true, the default,
@@ -217,7 +219,7 @@ def declare_firmware(node: Node, plan: FlightPlan | None) -> tuple[str, dict[str
     return variant, overrides, gyro
 
 
-def declare_run_config(node: Node) -> tuple[RunConfig, FlightPlan]:
+def declare_run_config(node: Node) -> tuple[RunConfig, FlightPlan | SequencePlan]:
     """Everything of the run (the recorder stores it whole): a RunConfig and the plan."""
     defaults = lab4_defaults()
     profile = declare(node, "profile", str(defaults.get("profile", "lab4")),

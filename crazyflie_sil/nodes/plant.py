@@ -24,12 +24,15 @@ missing input for ``timeout_s`` wall seconds ends the run as ``stalled`` with a 
 names the topic. ``real_time_factor`` 0 runs as fast as possible, r > 0 paces to r × wall.
 """
 
+import json
 import sys
 import time
 from typing import Any
 
 from std_msgs.msg import String
 
+from crazyflie_sil.bag.cdr import decode_string
+from crazyflie_sil.flight.sequence import SequencePlan
 from crazyflie_sil.flight.status import (
     FLIGHT_ENDS,
     FlightEnd,
@@ -49,6 +52,7 @@ from crazyflie_sil.nodes.base import (
 )
 from crazyflie_sil.nodes.params import declare, declare_common, declare_plan, declare_vehicle
 from crazyflie_sil.sensing.estimator import truth_fields
+from crazyflie_sil.sim.ground import SequenceClock
 from crazyflie_sil.sim.timing import timing
 from crazyflie_sil.streams import STREAMS
 
@@ -95,7 +99,20 @@ class PlantNode(SimNode):
         # The commander's status first, then its setpoints: the plant needs the status
         # of tick K before it would step past it (module docstring).
         self.subscription_for(STREAMS.flight_status, self._on_flight_status, raw=False)
-        self.subscription_for(STREAMS.cmd_position, self._on_cmd_position)
+        self.sequence = isinstance(self.plan, SequencePlan)
+        self._wait_ticks: frozenset[int] = frozenset()
+        if self.sequence:
+            # the ground station's message of each position tick, and of the plan's end tick
+            # (not a position tick): the commander's status of that tick is in before it
+            clock = SequenceClock.of(self.plan, vehicle.dt)
+            self.max_ticks = clock.max_tick
+            self._wait_ticks = frozenset((clock.complete_tick,))
+            self.subscription_for(STREAMS.commands, self._on_commands)
+            # the controller's record of its setpoint: matched (it waits for a reader),
+            # not needed
+            self.subscription_for(STREAMS.cmd_position, lambda data: None)
+        else:
+            self.subscription_for(STREAMS.cmd_position, self._on_cmd_position)
         self.expected_roles = {"sensors", "controller"} | (
             {"commander"} if self.with_commander else set()) | (
             {"recorder"} if self.record else set())
@@ -144,7 +161,20 @@ class PlantNode(SimNode):
 
     def _on_cmd_position(self, data: bytes) -> None:
         k, rem = divmod(wire.stamp_of(data), self.dt_ns)
-        if not rem and k > self._sp_tick:
+        if not rem:
+            self._commander_at(k)
+
+    def _on_commands(self, data: bytes) -> None:
+        try:
+            k = json.loads(decode_string(data))["tick"]
+        except (ValueError, KeyError, TypeError):
+            return  # not the ground station's lockstep message (a user's command)
+        if isinstance(k, int):
+            self._commander_at(k)
+
+    def _commander_at(self, k: int) -> None:
+        """The commander's message of tick ``k`` arrived (its status of that tick before)."""
+        if k > self._sp_tick:
             self._sp_tick = k
             if self.state == RUNNING and self._pwm is not None:
                 self._advance()
@@ -183,7 +213,8 @@ class PlantNode(SimNode):
     def _advance(self) -> None:
         """Step when tick k's inputs are complete (the fast path's order after control)."""
         k = self.k
-        if self.with_commander and self.timing.is_position_tick(k) and self._sp_tick < k:
+        if (self.with_commander and self._sp_tick < k
+                and (self.timing.is_position_tick(k) or k in self._wait_ticks)):
             return
         end = self._flight_end(k)
         if end is not None:

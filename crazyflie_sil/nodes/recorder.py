@@ -34,6 +34,7 @@ import numpy as np
 from crazyflie_sil.bag.runrecord import encode_run_record
 from crazyflie_sil.bag.writer import BagWriter, qos_profile
 from crazyflie_sil.errors import ConfigError
+from crazyflie_sil.flight.sequence import SequencePlan
 from crazyflie_sil.flight.status import Status, run_status
 from crazyflie_sil.nodes import wire
 from crazyflie_sil.nodes.base import HOUSEKEEPING_PERIOD_S, SimNode, main_for
@@ -47,12 +48,18 @@ _U32 = struct.Struct("<I")
 _STREAM_QOS_TEXT = qos_profile("reliable", "volatile", "keep_all", 1000)
 _LATCHED_QOS_TEXT = qos_profile("reliable", "transient_local", "keep_last", 100)
 
-#: what the recorder subscribes to: every recorded stream of the graph in the table's order
-#: (the run record it writes itself goes last)
-RECORDED: tuple[Stream, ...] = tuple(s for s in STREAMS.recorded(graph=True)
-                                     if s.producer != "recorder")
+def recorded(sequence: bool) -> tuple[Stream, ...]:
+    """What the recorder subscribes to: every recorded stream of the graph for a waypoint or
+    a ``sequence`` plan, in the table's order (the run record it writes itself goes last)."""
+    return tuple(s for s in STREAMS.recorded(graph=True, sequence=sequence)
+                 if s.producer != "recorder")
+
+
+RECORDED: tuple[Stream, ...] = recorded(False)
+"""A waypoint plan's (see :func:`recorded`)."""
 #: the counts the plant's end status implies: its own streams as published, the others one
-#: per tick or per position tick
+#: per tick or per position tick (the same for both kinds of plan); a sequence plan's events,
+#: one per command the commander says it sent
 _PLANT_TOPICS = tuple(s.topic for s in RECORDED if s.per_tick and s.producer == "plant")
 _PER_TICK = tuple(s.topic for s in RECORDED if s.rate == TICK and s.producer != "plant")
 _PER_POSITION_TICK = tuple(s.topic for s in RECORDED if s.rate == POSITION_TICK)
@@ -92,9 +99,10 @@ class RecorderNode(SimNode):
         self._closed = False
         self.counts: dict[str, int] = {}
         self._ids: dict[str, int] = {}
-        ns_topics = {s.topic: self.resolve_topic_name(s.topic) for s in RECORDED}
+        self.streams = recorded(isinstance(self.plan, SequencePlan))
+        ns_topics = {s.topic: self.resolve_topic_name(s.topic) for s in self.streams}
         self.topic_names = ns_topics
-        for s in RECORDED:
+        for s in self.streams:
             name = ns_topics[s.topic]
             tid = self.writer.add_topic(name, s.msgtype,
                                         _LATCHED_QOS_TEXT if s.latched else _STREAM_QOS_TEXT)
@@ -117,7 +125,7 @@ class RecorderNode(SimNode):
         self._stop_reason = ""
         self._pending: dict[str, tuple[list[int], list[bytes]]] = {}
         self.summary: dict[str, Any] | None = None
-        for s in RECORDED:
+        for s in self.streams:
             # a latched one matching late is harmless: the writer keeps its history for us
             self.subscription_for(s, self._json_cb(s.topic) if s.msgtype == STRING
                                   else self._stamped_cb(s.topic))
@@ -228,6 +236,8 @@ class RecorderNode(SimNode):
         n_pos = max(0, (ticks - 1 - first) // period + 1)  # position ticks among 0 … ticks−1
         for rel in _PER_POSITION_TICK:
             exp[self.topic_names[rel]] = n_pos
+        if STREAMS.events.topic in self.topic_names and self.result is not None:
+            exp[self.topic_names[STREAMS.events.topic]] = int(self.result.get("commands", 0))
         return exp
 
     def complete(self) -> bool:

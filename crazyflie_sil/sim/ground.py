@@ -59,7 +59,7 @@ class Sent:
     """One command on its way to the drone: due at firmware millisecond ``ms``."""
 
     ms: int
-    plan_t: float
+    plan_t: float | None  # None: not a plan's (a user's command)
     name: str
     args: dict[str, Any]
 
@@ -73,7 +73,9 @@ class Sent:
         args = d["args"]
         if not isinstance(args, dict):
             raise TypeError("args: must be a mapping")
-        return cls(int(d["ms"]), float(d["plan_t"]), str(d["name"]), args)
+        plan_t = d.get("plan_t")
+        return cls(int(d["ms"]), None if plan_t is None else float(plan_t), str(d["name"]),
+                   args)
 
 
 @dataclass(frozen=True)
