@@ -235,29 +235,7 @@ def test_cli_fly_fast_flies_a_sequence_plan(tmp_path, capsys):
     assert rc == 0 and "status: complete" in out and "flight time: 8.000 s" in out
 
 
-@pytest.mark.parametrize("argv", [["fly", "--inprocess"], ["fly"]],
-                         ids=["inprocess", "multiprocess"])
-def test_the_node_graph_refuses_a_sequence_plan(tmp_path, capsys, argv):
-    out = tmp_path / "run"
-    rc = cli.main([*argv, "--plan", str(PLANS / "figure8.yaml"), "--out", str(out)])
-    err = capsys.readouterr().err.strip()
-    assert rc == 2
-    assert err.count("\n") == 0
-    assert err.startswith("crazyflie-sil: error: --plan: ")
-    assert err.endswith("sequence plans fly on --fast, sweep and tune for now")
-    assert not out.exists()  # refused before anything was made
-
-
-def test_run_graph_refuses_a_sequence_plan():
-    from crazyflie_sil.launch import run_graph
-
-    cfg, plan = _setup(PLANS / "figure8.yaml")
-    with pytest.raises(ConfigError, match="^plan: .*sequence plans fly on --fast") as exc:
-        run_graph(cfg, plan, None, mode="inprocess")
-    assert exc.value.field == "plan"
-
-
 def test_the_batch_fallback_refuses_a_sequence_plan():
     cfg, plan = _setup(PLANS / "hover_stream.yaml")
-    with pytest.raises(ConfigError, match="^plan: .*sequence plans fly on --fast"):
+    with pytest.raises(ConfigError, match="^plan: .*is a sequence plan; a waypoint plan"):
         fast.fly_reference(cfg, plan)

@@ -151,15 +151,12 @@ def load_plan(spec: str | Path, bbox_xy: float = 10.0,
     return plan_from_dict(data, str(path), bbox_xy, bbox_z)
 
 
-SEQUENCE_FAST_ONLY = "sequence plans fly on --fast, sweep and tune for now"
-"""Why a caller other than the fast path's reference core refuses a sequence plan."""
-
-
 def waypoint_plan(plan: FlightPlan | SequencePlan, field: str = "--plan") -> FlightPlan:
     """``plan`` if it is a waypoint plan; a sequence plan is refused with a one-line
-    :class:`ConfigError` naming ``field`` (the node graph, ``sweep``, ``tune`` and the
-    compiled kernel fly waypoint plans only; ``fly --fast`` flies both)."""
+    :class:`ConfigError` naming ``field`` (for the callers that fly waypoint plans only:
+    the compiled kernel, ``fly_reference``)."""
     if isinstance(plan, SequencePlan):
-        raise ConfigError(field, f"{plan.name!r} is a sequence plan; {SEQUENCE_FAST_ONLY}")
+        raise ConfigError(field, f"{plan.name!r} is a sequence plan; a waypoint plan is "
+                          "needed here (run_fast and fly_sequence fly sequence plans)")
     return plan
 

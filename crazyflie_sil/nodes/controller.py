@@ -13,6 +13,16 @@ Parameters are the firmware's own names (``posCtlPid.xKp``, ``pid_rate.roll_kd``
 ``posCtlPid.thrustBase`` …, every one of ``firmware.default_params(variant)``).
 Without a commander (``with_commander: false``) any ``cmd_position`` stamped at or before
 t_k is used, so a scripted or hand-typed setpoint works.
+
+For a sequence plan the node is the drone: the firmware's stabilizer
+(:class:`~crazyflie_sil.sim.onboard.OnboardStabilizer`: commander arbitration, high-level
+commander, controller) fed by :class:`~crazyflie_sil.sim.ground.Uplink`. On a position tick
+it waits for the ground station's ``commands`` message of that tick (as for ``cmd_position``)
+and hands its commands to the firmware in the next tick, at their millisecond, exactly as
+the fast loop does; it publishes ``cmd_position`` itself (the position and yaw of the
+setpoint the firmware's commander chose) and one ``events`` line per command handled.
+Without a commander, a ``commands`` message without a ``tick`` (a user's node,
+``{"commands": [{"name": "takeoff", "args": {...}}]}``) is handed over at the next tick.
 """
 
 import json
