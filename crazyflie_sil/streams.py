@@ -43,6 +43,16 @@ STRING = "std_msgs/msg/String"
 RUN_RECORD = "crazyflie_sil/msg/RunRecord"
 
 MOTOR_NAMES = ("m1", "m2", "m3", "m4")
+SETPOINT_JOINTS = (
+    "timestamp", "position.x", "position.y", "position.z", "velocity.x", "velocity.y",
+    "velocity.z", "acceleration.x", "acceleration.y", "acceleration.z", "jerk.x", "jerk.y",
+    "jerk.z", "attitude.roll", "attitude.pitch", "attitude.yaw", "attitude_rate.roll",
+    "attitude_rate.pitch", "attitude_rate.yaw", "quaternion.x", "quaternion.y",
+    "quaternion.z", "quaternion.w", "thrust", "velocity_body", "mode.x", "mode.y", "mode.z",
+    "mode.roll", "mode.pitch", "mode.yaw", "mode.quat", "planner.state",
+    "commander.priority")
+"""The joints of ``controller/setpoint``: ``firmware.stabilizer.setpoint_fields``' keys (a
+test keeps them equal), then the planner's state and the commander's priority."""
 WORLD_FRAME = "world"
 BASE = "base"  # symbolic: the vehicle's <ns>/base_link
 
@@ -101,6 +111,7 @@ class Stream:
     recorded: bool = True    # in every bag of a run
     graph_only: bool = False  # only the node graph has it (its bags, not the fast path's)
     plans: str = ""          # "" every plan; "sequence": sequence plans' runs only
+    telemetry: bool = True   # a TICK/POSITION_TICK stream's values come from TELEMETRY
     load: tuple[tuple[str, str], ...] = ()  # (message slot or "*", FlightData series name)
     why: str = ""
 
@@ -118,8 +129,9 @@ class Stream:
     @property
     def per_tick(self) -> bool:
         """Carried by the per-tick telemetry (TICK or POSITION_TICK; a JSON string such as
-        ``commands`` is node-graph plumbing, never telemetry)."""
-        return self.rate in (TICK, POSITION_TICK) and self.msgtype != STRING
+        ``commands`` is node-graph plumbing, and a sequence plan's ``setpoint`` is encoded
+        message by message: neither is telemetry)."""
+        return self.rate in (TICK, POSITION_TICK) and self.telemetry and self.msgtype != STRING
 
     def frame_id(self, base_frame: str) -> str:
         return base_frame if self.frame == BASE else self.frame
@@ -173,6 +185,15 @@ _TABLE = (
                "plan_t, name, args}]} on every position tick (an empty list most ticks; "
                "the lockstep waits for it), each command a Stabilizer method with cflib's "
                "arguments, due at firmware millisecond ms"),
+    Stream("setpoint", "controller/setpoint", JOINT_STATE, POSITION_TICK, "controller", (),
+           (_f("setpoint_full", "position", len(SETPOINT_JOINTS)),), WORLD_FRAME,
+           joints=SETPOINT_JOINTS, plans="sequence", telemetry=False,
+           load=(("position", "setpoint_full"),),
+           why="a sequence plan's active setpoint, whole: every setpoint_t field and mode "
+               "the firmware's commander handed the controller (firmware units: m, m/s, "
+               "deg, deg/s; stab_mode_t 0 disable, 1 absolute, 2 velocity), then the "
+               "high-level commander's planner state and the commander's active priority; "
+               "one joint per value, in position"),
     Stream("events", "events", STRING, ON_CHANGE, "controller", (), plans="sequence",
            why="the drone's answer to each command it was sent: JSON {t, plan_t, command, "
                "args, accepted, reason, planner}, logged at the tick it was handled"),

@@ -49,7 +49,8 @@ def test_topics_are_the_table_in_a_namespace():
 def test_every_row_is_consistent():
     for s in STREAMS:
         assert s.producer in ROLES and set(s.consumers) <= set(ROLES), s.key
-        assert bool(s.fields) == (s.per_tick and s.key != "clock"), s.key
+        if s.telemetry:
+            assert bool(s.fields) == (s.per_tick and s.key != "clock"), s.key
         if s.per_tick:
             layout = cdr_layout(s, "cf1/base_link")
             for f in s.fields:  # every slot exists; a plain copy has the slot's width
@@ -174,3 +175,13 @@ def test_thrust_is_recorded_and_loaded(tmp_path: Path):
         flying = (pwm > 0).all(axis=1) & (pwm < 65535).all(axis=1)
         assert flying.sum() > result.ticks // 2
         np.testing.assert_array_equal(pwm[flying].mean(axis=1), np.floor(thrust.v[flying, 0]))
+
+
+def test_the_setpoint_joints_are_the_stabilizers_fields():
+    from crazyflie_sil.firmware.setpoint import Setpoint
+    from crazyflie_sil.firmware.stabilizer import setpoint_fields
+    from crazyflie_sil.streams import SETPOINT_JOINTS
+
+    assert SETPOINT_JOINTS == (*setpoint_fields(Setpoint()), "planner.state",
+                               "commander.priority")
+    assert STREAMS.setpoint.joints == SETPOINT_JOINTS and not STREAMS.setpoint.per_tick

@@ -41,7 +41,12 @@ from crazyflie_sil.nodes.params import (
 )
 from crazyflie_sil.sensing.estimator import OdomFields
 from crazyflie_sil.sim.ground import Sent, Uplink
-from crazyflie_sil.sim.onboard import OnboardController, OnboardStabilizer, setpoint_of
+from crazyflie_sil.sim.onboard import (
+    OnboardController,
+    OnboardStabilizer,
+    setpoint_of,
+    setpoint_record,
+)
 from crazyflie_sil.streams import STREAMS as S
 
 
@@ -71,6 +76,7 @@ class ControllerNode(SimNode):
             self.onboard: OnboardController | OnboardStabilizer = self.stabilizer
             self.uplink = Uplink(self.stabilizer.stabilizer)
             self.pub_sp = self.publisher_for(S.cmd_position)
+            self.pub_full = self.publisher_for(S.setpoint)
             self.pub_events = self.publisher_for(S.events)
             self._batches: dict[int, list[Sent]] = {}
             self._asap: list[dict[str, Any]] = []
@@ -210,7 +216,9 @@ class ControllerNode(SimNode):
         enc = self.enc
         if position_tick:
             self.pub_vel.send(enc.vector_world(t, fc.velocity_setpoint))
-            self.pub_sp.send(enc.pose_setpoint(t, setpoint_of(self.stabilizer.stabilizer)))
+            stab = self.stabilizer.stabilizer
+            self.pub_sp.send(enc.pose_setpoint(t, setpoint_of(stab)))
+            self.pub_full.send(enc.encode(S.setpoint, t, position=setpoint_record(stab)))
         self.pub_att.send(enc.vector_world(t, wire.firmware_angles_to_ros(
             fc.attitude_setpoint)))
         self.pub_rate.send(enc.vector_body(t, wire.firmware_angles_to_ros(

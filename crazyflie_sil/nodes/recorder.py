@@ -55,14 +55,15 @@ def recorded(sequence: bool) -> tuple[Stream, ...]:
                  if s.producer != "recorder")
 
 
-RECORDED: tuple[Stream, ...] = recorded(False)
-"""A waypoint plan's (see :func:`recorded`)."""
-#: the counts the plant's end status implies: its own streams as published, the others one
-#: per tick or per position tick (the same for both kinds of plan); a sequence plan's events,
-#: one per command the commander says it sent
-_PLANT_TOPICS = tuple(s.topic for s in RECORDED if s.per_tick and s.producer == "plant")
-_PER_TICK = tuple(s.topic for s in RECORDED if s.rate == TICK and s.producer != "plant")
-_PER_POSITION_TICK = tuple(s.topic for s in RECORDED if s.rate == POSITION_TICK)
+def _counted(streams: tuple[Stream, ...]) -> tuple[tuple[str, ...], ...]:
+    """The counts the plant's end status implies: its own streams as published, the others
+    one per tick or per position tick (a sequence plan's events: one per command the
+    commander says it sent, in ``expected``)."""
+    return (tuple(s.topic for s in streams if s.per_tick and s.producer == "plant"),
+            tuple(s.topic for s in streams if s.rate == TICK and s.producer != "plant"),
+            tuple(s.topic for s in streams if s.rate == POSITION_TICK))
+
+
 _FLUSH_SIM_NS = 500_000_000
 
 
@@ -226,15 +227,16 @@ class RecorderNode(SimNode):
             return None
         published = end.get("published", {})
         exp = {}
-        for rel in _PLANT_TOPICS:
+        plant_topics, per_tick, per_position_tick = _counted(self.streams)
+        for rel in plant_topics:
             name = self.topic_names[rel]
             exp[name] = int(published.get(name, 0))
         ticks = exp[self.topic_names[wire.GT_ODOM]] - int(end.get("resends", 0))
-        for rel in _PER_TICK:
+        for rel in per_tick:
             exp[self.topic_names[rel]] = ticks
         first, period = self.timing.first_position_tick, self.timing.position_period
         n_pos = max(0, (ticks - 1 - first) // period + 1)  # position ticks among 0 … ticks−1
-        for rel in _PER_POSITION_TICK:
+        for rel in per_position_tick:
             exp[self.topic_names[rel]] = n_pos
         if STREAMS.events.topic in self.topic_names and self.result is not None:
             exp[self.topic_names[STREAMS.events.topic]] = int(self.result.get("commands", 0))

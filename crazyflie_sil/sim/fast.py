@@ -55,7 +55,12 @@ from crazyflie_sil.model import Plant
 from crazyflie_sil.model.frames import rotate_inverse
 from crazyflie_sil.sensing.estimator import Sensors
 from crazyflie_sil.sim.ground import GroundStation, SequenceClock, Uplink, status_text
-from crazyflie_sil.sim.onboard import OnboardController, OnboardStabilizer, setpoint_of
+from crazyflie_sil.sim.onboard import (
+    OnboardController,
+    OnboardStabilizer,
+    setpoint_of,
+    setpoint_record,
+)
 from crazyflie_sil.sim.recording import FLUSH_TICKS, TickLog
 from crazyflie_sil.sim.timing import timing
 
@@ -348,6 +353,8 @@ def _run_sequence(cfg: RunConfig, plan: SequencePlan, log: TickLog | None,
                          setpoint=setpoint, velocity_setpoint=fc.velocity_setpoint,
                          pwm=pwm, attitude_setpoint=fc.attitude_setpoint,
                          rate_setpoint=fc.rate_setpoint, thrust=fc.thrust)
+                if position_tick:
+                    log.setpoint(k, setpoint_record(stab))
                 for text in uplink.drain():
                     log.event(k, text)
             else:

@@ -20,7 +20,7 @@ import math
 from collections.abc import Callable
 
 from crazyflie_sil.firmware import FirmwareController
-from crazyflie_sil.firmware.stabilizer import Stabilizer
+from crazyflie_sil.firmware.stabilizer import Stabilizer, setpoint_fields
 from crazyflie_sil.model.frames import quat_to_euler, rotate
 from crazyflie_sil.sensing.estimator import OdomFields
 from crazyflie_sil.sim.timing import PLANT_DT, Timing
@@ -115,3 +115,13 @@ def setpoint_of(stabilizer: Stabilizer) -> tuple[float, float, float, float]:
     sp = stabilizer.setpoint
     p = sp.position
     return (float(p[0]), float(p[1]), float(p[2]), float(sp.attitude[2]))
+
+
+def setpoint_record(stabilizer: Stabilizer) -> tuple[float, ...]:
+    """``controller/setpoint``'s values (``streams.SETPOINT_JOINTS``): every field of the
+    setpoint the stabilizer handed its controller on the last tick, the planner's state and
+    the commander's active priority — the fast loop's and the controller node's alike."""
+    values = [float(v) for v in setpoint_fields(stabilizer.setpoint).values()]
+    values.append(float(stabilizer.planner.state.value))
+    values.append(float(stabilizer.priority))
+    return tuple(values)

@@ -215,6 +215,9 @@ class TickLog:
         self._n = 0  # records in self.rows
         self._status: list[tuple[int, bytes]] = []  # flight_status messages of the block
         self._events: list[tuple[int, bytes]] = []  # events messages of the block
+        self._sp_t: list[int] = []  # controller/setpoint of the block: stamps, values
+        self._sp_v: list[tuple[float, ...]] = []
+        self._sp_layout = cdr_layout(STREAMS.setpoint, self.topics.base_frame)
         self._closed = False
         self.tick: Callable[..., None] = _make_packer(self)
         """``tick(k, position_tick, **fields)``: append tick ``k``'s record, one keyword per
@@ -250,17 +253,30 @@ class TickLog:
         with the block, after its data, so it sits after tick k's messages in the file."""
         self._status.append((k * self.dt_ns, cdr.encode_string(text)))
 
+    def setpoint(self, k: int, values: tuple[float, ...]) -> None:
+        """A sequence plan's ``controller/setpoint`` of position tick ``k``
+        (``sim.onboard.setpoint_record``), encoded with the block."""
+        self._sp_t.append(k * self.dt_ns)
+        self._sp_v.append(values)
+
     def event(self, k: int, text: str) -> None:
         """An ``events`` line of tick ``k`` (a sequence plan's: a command the drone handled),
         called after that tick's record is in; written with the block like a status."""
         self._events.append((k * self.dt_ns, cdr.encode_string(text)))
 
     def flush(self) -> None:
-        if not self._n and not self._status and not self._events:
+        if not self._n and not self._status and not self._events and not self._sp_t:
             return
         w = self.writer
         for stream, t, data in self.encoder.encode(self.rows[:self._n]):
             w.write_many(self.ids[stream.absolute(self.topics.namespace)], t, data)
+        if self._sp_t:
+            t = np.asarray(self._sp_t, np.int64)
+            records, data = self._sp_layout.new_batch(len(t))
+            records["sec"], records["nanosec"] = cdr.split_stamp(t)
+            records["position"] = np.asarray(self._sp_v, np.float64)
+            w.write_many(self.ids[self.topics.setpoint], t, data)
+            self._sp_t, self._sp_v = [], []
         for topic, rare in ((self.topics.events, self._events),
                             (self.topics.flight_status, self._status)):
             for t_ns, data in rare:
