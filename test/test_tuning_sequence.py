@@ -4,18 +4,17 @@ flight time of a sequence plan is its steps', whatever the gains)."""
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 from pathlib import Path
 
 import pytest
 
+from crazyflie_sil import cli
 from crazyflie_sil.batch import run_batch
 from crazyflie_sil.config import load_config
 from crazyflie_sil.flight.plan import load_plan
 from crazyflie_sil.sim.fast import run_fast
-from crazyflie_sil.tuning import add_sweep_parser, add_tune_parser
 from crazyflie_sil.tuning.common import SUMMARY_KEYS
 from crazyflie_sil.tuning.objective import FAIL_COST, cost_name, flight_cost, score
 
@@ -36,15 +35,6 @@ def short_plan(tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("plans") / "short_step.yaml"
     path.write_text(SHORT)
     return path
-
-
-def _cli(argv: list[str]) -> int:
-    parser = argparse.ArgumentParser(prog="crazyflie-sil")
-    sub = parser.add_subparsers(dest="command", required=True)
-    add_sweep_parser(sub)
-    add_tune_parser(sub)
-    args = parser.parse_args(argv)
-    return args.func(args)
 
 
 def test_a_sequence_plans_cost_is_its_tracking_rms():
@@ -82,7 +72,7 @@ def test_batch_flights_of_a_sequence_plan_equal_run_fast(short_plan, capsys):
 @pytest.mark.slow
 def test_sweep_of_a_sequence_plan_ranks_by_tracking(short_plan, tmp_path, capsys):
     out = tmp_path / "sweep"
-    code = _cli(["sweep", "--plan", str(short_plan), "--grid", "posCtlPid.xKp=1:2:2",
+    code = cli.main(["sweep", "--plan", str(short_plan), "--grid", "posCtlPid.xKp=1:2:2",
                  "--best", "1", "--out", str(out)])
     captured = capsys.readouterr()
     assert code == 0, captured.err
@@ -100,7 +90,7 @@ def test_sweep_of_a_sequence_plan_ranks_by_tracking(short_plan, tmp_path, capsys
 @pytest.mark.slow
 def test_tune_of_a_sequence_plan_never_gets_worse(short_plan, tmp_path, capsys):
     out = tmp_path / "tune"
-    code = _cli(["tune", "--plan", str(short_plan), "--params", "posCtlPid.xKp",
+    code = cli.main(["tune", "--plan", str(short_plan), "--params", "posCtlPid.xKp",
                  "--seeds", "1", "--population", "5", "--generations", "0",
                  "--out", str(out)])
     captured = capsys.readouterr()

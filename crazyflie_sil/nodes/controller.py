@@ -170,11 +170,16 @@ class ControllerNode(SimNode):
         if not self.may_run():
             return  # readers not matched, or the run not seen yet: the plant re-sends t_0
         pwm = self.onboard.step(k, est, self.setpoint)
+        t = k * self.dt_ns
+        if position_tick:
+            self.pub_vel.send(self.enc.vector_world(t, self.onboard.fc.velocity_setpoint))
+        self._publish_tick(k, pwm)
+
+    def _publish_tick(self, k: int, pwm: tuple[int, int, int, int]) -> None:
+        """Every tick's stage outputs, then ``motors`` (which releases the plant)."""
         fc = self.onboard.fc
         t = k * self.dt_ns
         enc = self.enc
-        if position_tick:
-            self.pub_vel.send(enc.vector_world(t, fc.velocity_setpoint))
         self.pub_att.send(enc.vector_world(t, wire.firmware_angles_to_ros(
             fc.attitude_setpoint)))
         self.pub_rate.send(enc.vector_body(t, wire.firmware_angles_to_ros(
@@ -211,25 +216,16 @@ class ControllerNode(SimNode):
         pwm = self.stabilizer.step(k, est, self.uplink)
         if batch:  # handed over in tick k + 1, as on the fast path
             self.uplink.receive(batch)
-        fc = self.stabilizer.fc
         t = k * self.dt_ns
         enc = self.enc
         if position_tick:
-            self.pub_vel.send(enc.vector_world(t, fc.velocity_setpoint))
             stab = self.stabilizer.stabilizer
+            self.pub_vel.send(enc.vector_world(t, self.stabilizer.fc.velocity_setpoint))
             self.pub_sp.send(enc.pose_setpoint(t, setpoint_of(stab)))
             self.pub_full.send(enc.encode(S.setpoint, t, position=setpoint_record(stab)))
-        self.pub_att.send(enc.vector_world(t, wire.firmware_angles_to_ros(
-            fc.attitude_setpoint)))
-        self.pub_rate.send(enc.vector_body(t, wire.firmware_angles_to_ros(
-            fc.rate_setpoint)))
-        self.pub_thrust.send(self._thrust_msg(t, fc.thrust))
-        self.pub_motors.send(enc.motors(t, pwm))
         for text in self.uplink.drain():
             self.pub_events.send_text(text)
-        self.last = k
-        self._est = None
-        self.note_input()  # the first: a plant started after this one refuses to run
+        self._publish_tick(k, pwm)
 
     def _housekeeping(self) -> None:
         if not self._started and self._est is not None:
