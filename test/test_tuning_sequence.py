@@ -52,7 +52,10 @@ def test_cost_names(short_plan):
 
 
 @pytest.mark.slow
-def test_batch_flights_of_a_sequence_plan_equal_run_fast(short_plan, capsys):
+def test_batch_flights_of_a_sequence_plan_equal_run_fast(short_plan, capsys, monkeypatch):
+    from crazyflie_sil.sim import fast
+
+    monkeypatch.setattr(fast, "_SEQUENCE_WARNED", False)  # said once per process
     plan = load_plan(str(short_plan))
     cfg = load_config("lab4", None, 0, None, plan.gains)
     soft = {"posCtlPid.xKp": 1.0}
