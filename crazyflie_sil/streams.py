@@ -195,6 +195,7 @@ _TABLE = (
                "high-level commander's planner state and the commander's active priority; "
                "one joint per value, in position"),
     Stream("events", "events", STRING, ON_CHANGE, "controller", (), plans="sequence",
+           load=(("*", "events"),),
            why="the drone's answer to each command it was sent: JSON {t, plan_t, command, "
                "args, accepted, reason, planner}, logged at the tick it was handled"),
     Stream("velocity_setpoint", "controller/velocity_setpoint", VECTOR3_STAMPED, POSITION_TICK,

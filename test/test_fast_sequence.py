@@ -239,3 +239,32 @@ def test_the_batch_fallback_refuses_a_sequence_plan():
     cfg, plan = _setup(PLANS / "hover_stream.yaml")
     with pytest.raises(ConfigError, match="^plan: .*is a sequence plan; a waypoint plan"):
         fast.fly_reference(cfg, plan)
+
+
+@pytest.mark.slow
+def test_the_report_of_a_sequence_plan(tmp_path):
+    """Issue 11, item 4: the whole setpoint, the planner state and the commands are in the
+    bag; the report masks the axes that were not absolute (hover: x, y by velocity), tracks
+    the rest, and draws the commands instead of a waypoint chart."""
+    from crazyflie_sil.analysis import make_report
+    from crazyflie_sil.streams import SETPOINT_JOINTS
+
+    result, bag, plan = _fly(tmp_path, PLANS / "hover_stream.yaml")
+    assert result.status == "complete"
+    data = load_flight(bag)
+    full = data.series["setpoint_full"]
+    assert full.v.shape == (len(data.setpoint), len(SETPOINT_JOINTS))
+    mode_x = full.v[:, SETPOINT_JOINTS.index("mode.x")]
+    mode_z = full.v[:, SETPOINT_JOINTS.index("mode.z")]
+    hover = (mode_x == 2) & (mode_z == 1)  # vx, vy by velocity, z absolute
+    assert hover.any()
+    assert np.isnan(data.setpoint.v[hover, 0]).all()
+    assert np.isfinite(data.setpoint.v[hover, 2]).all()
+    assert len(data.events) == len(commands(plan, 0.01))
+    m = make_report(bag, out=tmp_path / "report")
+    assert "commands" in m["figures"] and "waypoint_times" not in m["figures"]
+    assert "segments" not in m
+    err = m["tracking_error"]  # x, y streamed by velocity all along: z alone is tracked
+    assert err["rms"] is None and err["rms_axis"]["x"] is None
+    assert 0.0 < err["rms_axis"]["z"] < 0.2
+    assert [c["command"] for c in m["commands"]] == [c.name for c in commands(plan, 0.01)]

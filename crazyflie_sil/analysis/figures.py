@@ -184,6 +184,50 @@ def position_profiles(data: FlightData, metrics: dict[str, Any], path: Path,
     return _save(fig, path)
 
 
+MAX_EVENT_LINES = 1000
+"""Commands drawn as lines in the commands figure (their names up to MAX_BAR_LABELS)."""
+
+
+def sequence_commands(data: FlightData, metrics: dict[str, Any], path: Path) -> Path:
+    """A sequence plan's flight as the drone saw it: each command it handled (a line at its
+    time, red if refused), the setpoint's modes per axis and the high-level commander's
+    planner state (``controller/setpoint``)."""
+    from crazyflie_sil.firmware.planner import PlannerState
+    from crazyflie_sil.firmware.setpoint import Mode
+    from crazyflie_sil.streams import SETPOINT_JOINTS
+
+    fig = Figure(figsize=(10, 6.5))
+    axes = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+    fig.subplots_adjust(left=0.1, right=0.98, bottom=0.09, top=0.9, hspace=0.12)
+    full = data.series.get("setpoint_full")
+    ax = axes[0]
+    if full is not None and full.v.shape[1] == len(SETPOINT_JOINTS):
+        for k, axis in enumerate(("x", "y", "z", "yaw")):
+            col = SETPOINT_JOINTS.index(f"mode.{axis}")
+            ax.step(full.t, full.v[:, col] + 0.06 * (k - 1.5), where="post", lw=1.2,
+                    label=f"mode.{axis}")
+        col = SETPOINT_JOINTS.index("planner.state")
+        axes[1].step(full.t, full.v[:, col], where="post", color="k", lw=1.2)
+    ax.set_yticks([int(m) for m in Mode], [m.name.lower() for m in Mode])
+    ax.set_ylabel("setpoint mode")
+    axes[1].set_yticks([int(p) for p in PlannerState], [p.name.lower() for p in PlannerState])
+    axes[1].set_ylabel("planner")
+    axes[1].set_xlabel("time [s]")
+    for e in data.events[:MAX_EVENT_LINES]:
+        color = "0.6" if e.get("accepted") else "red"
+        for a in axes:
+            a.axvline(float(e["t"]), color=color, lw=0.5, ls="--", zorder=0)
+        if len(data.events) <= MAX_BAR_LABELS:
+            ax.text(float(e["t"]), 2.35, str(e.get("command", "")), rotation=90,
+                    fontsize=7, va="top", ha="right", color=color)
+    ax.set_ylim(-0.3, 2.4)
+    ax.legend(fontsize=8, loc="center right")
+    refused = sum(1 for e in data.events if not e.get("accepted"))
+    _title(fig, f"Commands: {len(data.events)} handled" + (f", {refused} refused" if refused
+                                                             else ""))
+    return _save(fig, path)
+
+
 def waypoint_times(data: FlightData, metrics: dict[str, Any], path: Path,
                    other: FlightData | None = None, compare: dict[str, Any] | None = None,
                    ) -> Path:
@@ -386,10 +430,13 @@ def all_figures(data: FlightData, metrics: dict[str, Any], out: Path,
     paths = {
         "trajectory_3d": trajectory_3d(data, metrics, out / "trajectory_3d.png", other, al),
         "position": position_profiles(data, metrics, out / "position.png", other, al),
-        "waypoint_times": waypoint_times(data, metrics, out / "waypoint_times.png", other,
-                                         compare),
-        "attitude": attitude(data, metrics, out / "attitude.png", other, al),
     }
+    if data.is_sequence:
+        paths["commands"] = sequence_commands(data, metrics, out / "commands.png")
+    else:
+        paths["waypoint_times"] = waypoint_times(data, metrics, out / "waypoint_times.png",
+                                                 other, compare)
+    paths["attitude"] = attitude(data, metrics, out / "attitude.png", other, al)
     if data.motors is not None:
         paths["motors"] = motors(data, metrics, out / "motors.png")
     if data.truth is not None:

@@ -29,7 +29,7 @@ from crazyflie_sil import yamlio
 from crazyflie_sil.bag.cdr import decode_string
 from crazyflie_sil.bag.reader import RawTopic, read_raw
 from crazyflie_sil.errors import ConfigError
-from crazyflie_sil.streams import STREAMS
+from crazyflie_sil.streams import SETPOINT_JOINTS, STREAMS
 from crazyflie_sil.topics import (
     ODOMETRY,
     POSE_STAMPED,
@@ -111,6 +111,9 @@ class FlightData:
     #: typed ones above too, and e.g. ``thrust`` (control.thrust, PWM counts)
     series: dict[str, Series] = field(default_factory=dict)
     status: list[StatusEvent] = field(default_factory=list)
+    #: a sequence plan's ``events``: one dict per command the drone handled (``t`` in s,
+    #: ``command``, ``args``, ``accepted``, ``reason``, ``planner``, ``plan_t``)
+    events: list[dict[str, Any]] = field(default_factory=list)
     run_start: dict[str, Any] | None = None   # RunRecord fields + "config" (parsed YAML)
     run_end: dict[str, Any] | None = None     # RunRecord fields + "result" (parsed YAML)
     file_complete: bool = True                # False: MCAP without footer (read up to the cut)
@@ -138,6 +141,12 @@ class FlightData:
     def plan(self) -> dict[str, Any] | None:
         plan = self.config.get("plan")
         return plan if isinstance(plan, dict) and plan.get("waypoints") else None
+
+    @property
+    def is_sequence(self) -> bool:
+        """True for a sequence plan's run (its run record's plan has ``sequence``)."""
+        plan = self.config.get("plan")
+        return isinstance(plan, dict) and "sequence" in plan
 
 
 # ------------------------------------------------------------------------------------------
@@ -178,6 +187,25 @@ def _machine_yaml(src: str) -> Any:
     """A run record's YAML, which this package wrote (JSON, or YAML in older bags: see
     ``yamlio.dump_record``); the start and end records' identical config parsed once."""
     return yamlio.load_record(src)
+
+
+_MODE_COLUMNS = tuple(SETPOINT_JOINTS.index(f"mode.{a}") for a in ("x", "y", "z", "yaw"))
+
+
+def _mask_non_absolute(data: FlightData) -> None:
+    """A sequence plan's ``cmd_position`` carries the setpoint's position and yaw whatever
+    its modes: where ``controller/setpoint`` says an axis was not absolute (a velocity or
+    attitude stream, motors off), that axis of ``data.setpoint`` becomes NaN, so that the
+    figures and the tracking error show only what was commanded."""
+    full = data.series.get("setpoint_full")
+    sp = data.setpoint
+    if full is None or sp is None or full.v.shape[0] != sp.v.shape[0] \
+            or not np.array_equal(full.t, sp.t) or full.v.shape[1] != len(SETPOINT_JOINTS):
+        return
+    v = sp.v.copy()
+    for j, col in enumerate(_MODE_COLUMNS):
+        v[full.v[:, col] != 1.0, j] = np.nan  # stab_mode_t: 1 = absolute
+    data.setpoint = Series(sp.t, v)
 
 
 def _find_namespace(names: set[str]) -> str:
@@ -257,6 +285,17 @@ def load_bag(path: Path | str, arg: str = "BAG") -> FlightData:
                 obj = {"status": text}
             data.status.append(StatusEvent(t_ns * 1e-9, str(obj.get("status", "")),
                                            obj.get("waypoint"), obj.get("of")))
+    if (raw := get(tp.events, STRING)) is not None:
+        import json
+
+        for t_ns, msg in zip(raw.t_ns.tolist(), raw.messages(), strict=True):
+            try:
+                obj = json.loads(decode_string(msg))
+            except ValueError:
+                continue
+            if isinstance(obj, dict):
+                data.events.append({**obj, "t": obj.get("t", t_ns * 1e-9)})
+    _mask_non_absolute(data)
     if (raw := get(tp.run_record, RUN_RECORD)) is not None:
         for msg in raw.messages():
             try:

@@ -331,10 +331,16 @@ def error_stats(err: np.ndarray) -> dict[str, Any]:
 
 def tracking_error(t: np.ndarray, pos: np.ndarray, t_sp: np.ndarray, sp: np.ndarray,
                    t0: float | None = None, t1: float | None = None) -> dict[str, Any]:
-    """Position minus the setpoint in force (zero-order hold) over [t0, t1]."""
+    """Position minus the setpoint in force (zero-order hold) over [t0, t1]. A sequence
+    plan's non-absolute axes are NaN: the norm's RMS and max count the samples with all
+    three axes, each axis's RMS the samples with that axis."""
     m = window(t, t0 if t0 is not None else float(t_sp[0]), t1)
     err = pos[m] - zoh(t_sp, np.asarray(sp)[:, :3], t[m])
-    return error_stats(err)
+    finite = np.isfinite(err)
+    out = error_stats(err[finite.all(axis=1)])
+    out["rms_axis"] = {a: _r(np.sqrt(np.mean(err[finite[:, j], j] ** 2)))
+                       if finite[:, j].any() else None for j, a in enumerate(AXES)}
+    return out
 
 
 def wrap_angle(a: np.ndarray) -> np.ndarray:

@@ -128,8 +128,16 @@ def format_report(m: dict[str, Any]) -> str:
     lines.append("")
     te = m.get("tracking_error")
     if te:
+        axes = ", ".join(f"{a} {_f(v)} m" for a, v in (te.get("rms_axis") or {}).items()
+                         if v is not None)
         lines.append(f"tracking error (truth − setpoint): RMS {_f(te['rms'])} m, "
-                     f"max {_f(te['max'])} m")
+                     f"max {_f(te['max'])} m" + (f"; per axis RMS {axes}" if axes else ""))
+    cmds = m.get("commands")
+    if cmds is not None:
+        refused = [c for c in cmds if not c.get("accepted")]
+        lines.append(f"commands: {len(cmds)} handled by the drone, {len(refused)} refused"
+                     + "".join(f"\n  refused at t = {_f(c.get('t'))} s: {c.get('command')}"
+                               f" ({c.get('reason')})" for c in refused[:10]))
     ee = m.get("estimate_error")
     if ee and ee.get("rms") is not None:
         ax = ee["rms_axis"]

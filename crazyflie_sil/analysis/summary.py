@@ -159,11 +159,16 @@ def flight_metrics(data: FlightData) -> dict[str, Any]:
         out["last_flight_status"] = data.status[-1].status
     if timing["source"] == "run_record":
         out["cross_check"] = cross_check(data, timing["waypoints"])
+    sequence = data.is_sequence
     if data.setpoint is not None and len(data.setpoint):
-        segs = M.setpoint_segments(data.setpoint.t, data.setpoint.v, t_end)
-        out["segments"] = M.segment_metrics(pos.t, pos.position, segs, tol)
+        if not sequence:  # step responses between waypoints (a sequence's setpoint glides)
+            segs = M.setpoint_segments(data.setpoint.t, data.setpoint.v, t_end)
+            out["segments"] = M.segment_metrics(pos.t, pos.position, segs, tol)
         out["tracking_error"] = M.tracking_error(pos.t, pos.position, data.setpoint.t,
                                                  data.setpoint.v, t_first, t_end)
+    if sequence:
+        out["commands"] = [{k: e.get(k) for k in ("t", "plan_t", "command", "accepted",
+                                                  "reason", "planner")} for e in data.events]
     flying_t = M.window(pos.t, t_first, t_end)
     if data.truth is not None and data.estimate is not None and data.kind == "bag":
         tr, es = data.truth, data.estimate
