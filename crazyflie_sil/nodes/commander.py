@@ -159,6 +159,11 @@ class CommanderNode(SimNode):
         out = super().report()
         if self.sequence:
             out["result"] = self.result
+            if self.result is None and self.last >= 0:  # the flight time so far, as --fast
+                out["result"] = {"status": Status.FLYING.value, "flight_time":
+                                 self.clock.flight_time_at(Status.INTERRUPTED, self.last),
+                                 "waypoints": [], "reason": "", "partial": True,
+                                 "commands": self.ground.sent}
         elif self.result is None and self.commander.records:
             out["result"] = {**self.commander.summary(), "reason": "", "partial": True}
         else:
