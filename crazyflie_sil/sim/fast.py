@@ -131,8 +131,8 @@ def run_fast(cfg: RunConfig, plan: FlightPlan | SequencePlan, out: Path | str | 
 
 def fly_reference(cfg: RunConfig, plan: FlightPlan, probe: MetricsProbe | None = None
                   ) -> RunResult:
-    """One unrecorded flight on the reference core (the batch's fallback; waypoint plans
-    only: a sequence plan is refused naming ``plan``, the batch does not fly them yet)."""
+    """One unrecorded flight of a waypoint plan on the reference core (the batch's fallback;
+    a sequence plan is refused naming ``plan``: :func:`fly_sequence` flies those)."""
     return _run_reference(cfg, waypoint_plan(plan, "plan"), None, probe)
 
 
