@@ -83,8 +83,11 @@ class User(Node):
         super().__init__("my_script", namespace="cf1", context=context)
         self.pub = self.create_publisher(String, "commands", wire.STREAM_QOS)
         self.top = 0.0
+        self.events: list[dict] = []
         self.create_subscription(Odometry, "ground_truth/odom", self._on_truth,
                                  wire.STREAM_QOS)
+        self.create_subscription(String, "events", lambda m: self.events.append(
+            json.loads(m.data)), wire.STREAM_QOS)
 
     def _on_truth(self, msg: Odometry) -> None:
         self.top = max(self.top, msg.pose.pose.position.z)
@@ -112,6 +115,8 @@ def test_a_users_rclpy_node_commands_the_drone_without_a_commander(short, tmp_pa
         try:
             spin_until(ex, lambda: plant.k > 1600, timeout_s=60.0,
                        what="the drone to boot (3.2 s simulated)")
+            user.send("takeoff", height=0.4)  # not cflib's argument names: refused
+            user.pub.publish(String(data="not json"))  # ignored, with a warning
             user.send("takeoff", absolute_height_m=0.4, duration_s=1.0)
             spin_until(ex, lambda: plant.finished, timeout_s=120.0, what="the plan's timeout")
         finally:
@@ -119,4 +124,7 @@ def test_a_users_rclpy_node_commands_the_drone_without_a_commander(short, tmp_pa
     assert plant.end_status["cause"] == "timeout"
     assert 0.35 < user.top < 0.45
     controller = nodes[1]
-    assert controller.uplink.handed == 1
+    assert controller.uplink.handed == 2
+    assert [(e["command"], e["accepted"]) for e in user.events] == [
+        ("takeoff", False), ("takeoff", True)]
+    assert "height" in user.events[0]["reason"]
