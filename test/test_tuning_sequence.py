@@ -103,3 +103,13 @@ def test_tune_of_a_sequence_plan_never_gets_worse(short_plan, tmp_path, capsys):
     assert result["after"]["cost"] <= result["before"]["cost"] < 0.5
     assert result["bag_summary_equals_batch"] is True
     assert "cost" in captured.out and " m" in captured.out
+
+
+@pytest.mark.slow
+def test_sequence_flights_on_two_processes_equal_one_process(short_plan):
+    plan = load_plan(str(short_plan))
+    cfg = load_config("lab4", None, 0, None, plan.gains)
+    params = [{}, {"posCtlPid.xKp": 1.0}, {"posCtlPid.yKp": 1.5}]
+    seeds = [0, 1, 2]
+    assert run_batch(cfg, plan, params, seeds, workers=2) == \
+        run_batch(cfg, plan, params, seeds, workers=1)

@@ -24,9 +24,10 @@ the same dicts (tested):
 flies the reference.
 
 A sequence plan's flights fly on the reference core (the kernel does not fly them yet; said
-once when another engine was asked), with no waypoints or overshoot in their summaries but
-their tracking metrics (``tracking_rms``, ``tracking_max``, ``tracked_ticks``:
-:class:`~.summaries.TrackingProbe`), which ``sweep`` and ``tune`` minimise for them.
+once when another engine was asked), one process per core (``workers``), with no waypoints
+or overshoot in their summaries but their tracking metrics (``tracking_rms``,
+``tracking_max``, ``tracked_ticks``: :class:`~.summaries.TrackingProbe`), which ``sweep``
+and ``tune`` minimise for them.
 """
 
 from __future__ import annotations
@@ -101,7 +102,8 @@ def run_batch(cfg: RunConfig, plan: FlightPlan | SequencePlan,
     batch (its ``seed`` is ignored); ``params[i]`` overrides firmware parameters of flight i
     on top of the plan's gains and ``cfg.firmware_params``; ``seeds[i]`` is its noise seed.
     ``engine``: ``"compiled"``, ``"reference"`` or ``"auto"`` (module docstring); both give
-    the same dicts. ``workers``: the compiled engine's threads (``None`` = one per core).
+    the same dicts. ``workers``: the compiled engine's threads, or a sequence plan's
+    processes (``None`` = one per core).
     ``progress(done, total, tick)`` is called now and then. Raises
     :class:`~crazyflie_sil.errors.ConfigError` for a bad parameter or seed, and RuntimeError
     for ``engine="compiled"`` when it is not available.
@@ -124,6 +126,12 @@ def run_batch(cfg: RunConfig, plan: FlightPlan | SequencePlan,
         from crazyflie_sil.sim.fast import sequence_engine
 
         sequence_engine(engine)  # the reference core, said once if another was asked
+        from .compiled import usable_cores
+
+        n_proc = min(len(seeds), usable_cores() if workers is None else max(1, int(workers)))
+        if n_proc > 1 and _spawn_works():
+            return _fly_sequences_in_processes(cfg, plan, params, trees, seeds, n_proc,
+                                               progress)
     elif pick_engine(engine) == "compiled":
         from .compiled import CompiledEngine
 
@@ -171,3 +179,53 @@ def _fly_sequence(cfg: RunConfig, plan: SequencePlan, overrides: dict[str, float
                                  result.reason if result.status == "crashed" else None),
                **probe.metrics())
     return out
+
+
+def _spawn_works() -> bool:
+    """A spawned worker re-imports ``__main__`` from its file: a program read from stdin has
+    none to re-import, so its flights stay in this process."""
+    import os
+
+    main_file = getattr(sys.modules.get("__main__"), "__file__", None)
+    return main_file is None or os.path.exists(main_file)
+
+
+def _quiet_worker() -> None:
+    """A flying worker ignores SIGINT/SIGTERM: the parent decides (between two flights)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+
+def _fly_sequences_in_processes(cfg: RunConfig, plan: SequencePlan,
+                                params: list[dict[str, float]], trees: list[dict[str, float]],
+                                seeds: list[int], n_proc: int,
+                                progress: ProgressFn | None) -> list[dict[str, Any]]:
+    """A sequence plan's flights on ``n_proc`` processes (the reference core holds the GIL,
+    so threads would not help), in order; the same dicts as one by one. A signal is seen
+    between two finished flights (``interrupts.check``): the flights not started are
+    cancelled and the :class:`~crazyflie_sil.interrupts.Interrupted` goes on."""
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    from crazyflie_sil.interrupts import check
+
+    pool = cf.ProcessPoolExecutor(n_proc, mp_context=mp.get_context("spawn"),
+                                  initializer=_quiet_worker)
+    try:
+        futures = [pool.submit(_fly_sequence, cfg, plan, p, t, s)
+                   for p, t, s in zip(params, trees, seeds, strict=True)]
+        pending = set(futures)
+        while pending:
+            done, pending = cf.wait(pending, timeout=0.2, return_when=cf.FIRST_COMPLETED)
+            check()
+            if progress is not None and done:
+                tick = max(f.result()["ticks"] for f in done) - 1
+                progress(len(futures) - len(pending), len(futures), tick)
+        return [f.result() for f in futures]
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    finally:
+        pool.shutdown(wait=True)

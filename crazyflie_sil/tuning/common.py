@@ -37,7 +37,8 @@ def add_common_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-flights", type=int, default=MAX_FLIGHTS, metavar="N",
                    help=f"refuse to start more flights than this (default {MAX_FLIGHTS:,})")
     p.add_argument("--workers", type=int, default=None,
-                   help="threads flying the batch (default: one per core)")
+                   help="threads flying the batch (a sequence plan's: processes; default: one "
+                   "per core)")
 
 
 def load_setup(args: argparse.Namespace
@@ -87,9 +88,9 @@ DRONE_S_PER_S_PER_CORE = 4500.0
 9,000-10,000 drone-s/s on 2 cores): for the estimate printed before a sweep or tune."""
 
 
-SEQUENCE_DRONE_S_PER_S = 4.0
-"""A sequence plan's flights on the reference core, one after the other (one core): about
-4-5 simulated s per wall s here."""
+SEQUENCE_DRONE_S_PER_S_PER_CORE = 4.0
+"""A sequence plan's flights on the reference core, one process per core: about 4-5
+simulated s per wall s and core here."""
 
 
 def estimate_text(n_flights: int, max_sim_s: float, sequence: bool = False) -> str:
@@ -97,8 +98,8 @@ def estimate_text(n_flights: int, max_sim_s: float, sequence: bool = False) -> s
     (``sequence``: a sequence plan's, flown on the reference core)."""
     from crazyflie_sil.batch.compiled import usable_cores
 
-    cores = 1 if sequence else usable_cores()
-    rate = SEQUENCE_DRONE_S_PER_S if sequence else DRONE_S_PER_S_PER_CORE * cores
+    cores = usable_cores()
+    rate = (SEQUENCE_DRONE_S_PER_S_PER_CORE if sequence else DRONE_S_PER_S_PER_CORE) * cores
     wall = n_flights * max_sim_s / rate
     if wall < 120:
         when = f"{wall:.0f} s"
