@@ -180,10 +180,10 @@ def _visnan(v: Vec) -> bool:
 Mat33 = list[list[np.float32]]
 
 
-def _mrotz(angle: np.float32) -> Mat33:
-    """``mrotz`` = ``maxisangle((0, 0, 1), angle)``: Rodrigues' I + sin·K + (1 − cos)·K·K with
-    K = ``mcrossmat`` of the axis, each matrix operation element by element as in the C (so
-    the signed zeros of ``-v.x`` etc. come out as the firmware's)."""
+def _crossmat_z() -> tuple[Mat33, Mat33]:
+    """K = ``mcrossmat((0, 0, 1))`` and K·K, each product summed element by element as the C's
+    ``mmul`` does (so the signed zeros of ``-v.x`` etc. come out as the firmware's). They do
+    not depend on the angle: computed once, the same floats as on every call in the C."""
     ax, ay, az = ZERO, ZERO, _ONE
     k = [[ZERO, -az, ay], [az, ZERO, -ax], [-ay, ax, ZERO]]
     kk = [[ZERO] * 3 for _ in range(3)]
@@ -193,6 +193,16 @@ def _mrotz(angle: np.float32) -> Mat33:
             for m in range(3):
                 accum = accum + k[i][m] * k[m][j]
             kk[i][j] = accum
+    return k, kk
+
+
+_K_Z, _KK_Z = _crossmat_z()
+
+
+def _mrotz(angle: np.float32) -> Mat33:
+    """``mrotz`` = ``maxisangle((0, 0, 1), angle)``: Rodrigues' I + sin·K + (1 − cos)·K·K with
+    K = ``mcrossmat`` of the axis (:func:`_crossmat_z`), element by element as in the C."""
+    k, kk = _K_Z, _KK_Z
     s = sinf(angle)
     c = _ONE - cosf(angle)
     out = [[ZERO] * 3 for _ in range(3)]
@@ -521,9 +531,12 @@ def piecewise_eval(traj: PiecewiseTraj, t: np.float32) -> TrajPoint:
     for cursor in range(traj.n_pieces):
         piece = traj.pieces[cursor]
         if t <= piece.duration * traj.timescale:
-            tmp = piece.copy()
-            poly4d_stretchtime(tmp, traj.timescale)
-            ev = poly4d_eval(tmp, t)
+            if traj.timescale == _ONE:  # stretching by exactly 1 changes no float: skipped
+                ev = poly4d_eval(piece, t)  # (it does not write to the piece)
+            else:
+                tmp = piece.copy()
+                poly4d_stretchtime(tmp, traj.timescale)
+                ev = poly4d_eval(tmp, t)
             traj_eval_transform(ev, traj.shift, traj.shift_yaw)
             return ev
         t = t - piece.duration * traj.timescale
