@@ -103,7 +103,8 @@ DEFAULT_HL_PARAMS: dict[str, float] = {"hlCommander.vtoff": 0.5, "hlCommander.vl
 
 _VZERO = (ZERO, ZERO, ZERO)
 _PIECE_STRUCT = struct.Struct(f"<{POLY4D_FLOATS}f")
-_ABS_XYZ_YAW = {"x": Mode.ABS, "y": Mode.ABS, "z": Mode.ABS, "yaw": Mode.ABS}
+_ABS_XYZ_YAW_MODES = Setpoint(
+    mode={"x": Mode.ABS, "y": Mode.ABS, "z": Mode.ABS, "yaw": Mode.ABS}).mode
 
 
 def firmware_time(usec: int) -> np.float32:
@@ -278,10 +279,11 @@ class HighLevelCommander:
             p.disable()
             return None
         om = ev.omega
-        sp = Setpoint(position=ev.pos, velocity=ev.vel, acceleration=ev.acc, jerk=ev.jerk,
-                      attitude=(ZERO, ZERO, degrees(ev.yaw)),
-                      attitude_rate=(degrees(om[0]), degrees(om[1]), degrees(om[2])),
-                      mode=_ABS_XYZ_YAW)
+        sp = Setpoint.of_float32(position=ev.pos, velocity=ev.vel, acceleration=ev.acc,
+                                 jerk=ev.jerk, attitude=(ZERO, ZERO, degrees(ev.yaw)),
+                                 attitude_rate=(degrees(om[0]), degrees(om[1]),
+                                                degrees(om[2])),
+                                 mode=_ABS_XYZ_YAW_MODES)
         self._pos = ev.pos
         self._vel = ev.vel
         self._yaw = ev.yaw

@@ -39,6 +39,7 @@ AXES = ("x", "y", "z", "roll", "pitch", "yaw", "quat")
 """The fields of ``setpoint_t.mode``, in the struct's order."""
 
 Vec3f = tuple[np.float32, np.float32, np.float32]
+_ZERO4 = (ZERO, ZERO, ZERO, ZERO)
 
 
 def _vec(v: Sequence[float] | None, n: int = 3) -> tuple[np.float32, ...]:
@@ -81,6 +82,22 @@ class Setpoint:
                 raise ValueError(f"mode: unknown axis {axis!r} (axes: {', '.join(AXES)})")
             modes[axis] = Mode(m)
         self.mode: tuple[Mode, ...] = tuple(modes[a] for a in AXES)
+
+    @classmethod
+    def of_float32(cls, *, position: Vec3f, velocity: Vec3f, acceleration: Vec3f, jerk: Vec3f,
+                   attitude: Vec3f, attitude_rate: Vec3f, mode: tuple[Mode, ...]) -> Setpoint:
+        """What the constructor makes of these values when they are float32 already (its
+        ``f32`` leaves a float32 as it is) and ``mode`` is the whole tuple in :data:`AXES`
+        order: the high-level commander's setpoint of every tick, without converting again."""
+        sp = cls.__new__(cls)
+        sp.timestamp = 0
+        sp.attitude, sp.attitude_rate = attitude, attitude_rate
+        sp.attitude_quaternion = _ZERO4
+        sp.thrust = ZERO
+        sp.position, sp.velocity, sp.acceleration, sp.jerk = position, velocity, acceleration, jerk
+        sp.velocity_body = False
+        sp.mode = mode
+        return sp
 
     def mode_of(self, axis: str) -> Mode:
         return self.mode[AXES.index(axis)]
