@@ -133,26 +133,43 @@ def check_seeds(seeds: Sequence[object]) -> None:
             raise ConfigError("seed", f"must be an integer in [0, 2^32), got {s!r}")
 
 
-class MetricsProbe:
+class _TiltProbe:
+    """The largest qx² + qy² of a flight's truth (its tilt, ``summary_metrics``), shared by
+    the probes below."""
+
+    __slots__ = ("xy2max",)
+
+    def __init__(self) -> None:
+        self.xy2max = 0.0
+
+    def tilt(self, quaternion: Sequence[float]) -> None:
+        xy2 = quaternion[1] * quaternion[1] + quaternion[2] * quaternion[2]
+        if xy2 > self.xy2max:
+            self.xy2max = xy2
+
+    def crashed(self, quaternion: Sequence[float]) -> None:
+        """The crashed state was never measured: count its attitude."""
+        self.tilt(quaternion)
+
+
+class MetricsProbe(_TiltProbe):
     """The sweep metrics of one flight on the reference core (the kernel computes the same
     in its commander stage): overshoot past each waypoint, measured from the truth on
     position ticks along the direction of travel, and the largest qx² + qy² (tilt)."""
 
-    __slots__ = ("wps", "dirs", "k_first", "overshoot", "xy2max")
+    __slots__ = ("wps", "dirs", "k_first", "overshoot")
 
     def __init__(self, plan: FlightPlan, dt: float) -> None:
+        super().__init__()
         self.wps = [w.position for w in plan.waypoints]
         self.dirs = waypoint_directions(plan).tolist()
         self.k_first = timing(dt).first_position_tick
         self.overshoot = [0.0] * len(self.wps)
-        self.xy2max = 0.0
 
     def tick(self, k: int, position: Sequence[float], quaternion: Sequence[float],
              flying: bool, index: int, position_tick: bool) -> None:
         """Plant tick ``k``'s truth, before the commander's update."""
-        xy2 = quaternion[1] * quaternion[1] + quaternion[2] * quaternion[2]
-        if xy2 > self.xy2max:
-            self.xy2max = xy2
+        self.tilt(quaternion)
         if position_tick and k > self.k_first and flying:
             (wx, wy, wz), (ux, uy, uz) = self.wps[index], self.dirs[index]
             proj = (position[0] - wx) * ux + (position[1] - wy) * uy
@@ -160,36 +177,29 @@ class MetricsProbe:
             if proj > self.overshoot[index]:
                 self.overshoot[index] = proj
 
-    def crashed(self, quaternion: Sequence[float]) -> None:
-        """The crashed state was never measured: count its attitude."""
-        self.xy2max = max(self.xy2max,
-                          quaternion[1] * quaternion[1] + quaternion[2] * quaternion[2])
-
 
 _XYZ_ABS = (Mode.ABS, Mode.ABS, Mode.ABS)  # setpoint_t's x, y, z modes (its first three)
 
 
-class TrackingProbe:
+class TrackingProbe(_TiltProbe):
     """The batch metrics of a sequence plan's flight (reference core; its duration is the
     plan's, so how well it tracks is what gains change): the distance from the ground truth
     to the position setpoint the controller flies, on the position ticks from the first
     command on where x, y and z are all absolute (a velocity or attitude stream has no
     position to track), and the largest qx² + qy² (tilt)."""
 
-    __slots__ = ("sum2", "n", "max2", "xy2max")
+    __slots__ = ("sum2", "n", "max2")
 
     def __init__(self) -> None:
+        super().__init__()
         self.sum2 = 0.0
         self.n = 0
         self.max2 = 0.0
-        self.xy2max = 0.0
 
     def tick(self, position: Sequence[float], quaternion: Sequence[float], setpoint: Any,
              flying: bool, position_tick: bool) -> None:
         """Plant tick ``k``'s truth and the setpoint the controller flew on it."""
-        xy2 = quaternion[1] * quaternion[1] + quaternion[2] * quaternion[2]
-        if xy2 > self.xy2max:
-            self.xy2max = xy2
+        self.tilt(quaternion)
         if position_tick and flying and setpoint.mode[:3] == _XYZ_ABS:
             sp = setpoint.position
             d2 = ((position[0] - float(sp[0])) ** 2 + (position[1] - float(sp[1])) ** 2
@@ -198,11 +208,6 @@ class TrackingProbe:
             self.n += 1
             if d2 > self.max2:
                 self.max2 = d2
-
-    def crashed(self, quaternion: Sequence[float]) -> None:
-        """The crashed state was never measured: count its attitude."""
-        self.xy2max = max(self.xy2max,
-                          quaternion[1] * quaternion[1] + quaternion[2] * quaternion[2])
 
     def metrics(self) -> dict[str, Any]:
         """``tracking_rms``/``tracking_max`` in m (None when nothing was tracked) and the

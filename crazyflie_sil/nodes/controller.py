@@ -71,10 +71,9 @@ class ControllerNode(SimNode):
         self.pub_motors = self.publisher_for(S.motors)
         self.subscription_for(S.odom, self._on_odom)
         if self.sequence:  # the drone's commander stage, fed by the ground station
-            self.stabilizer = OnboardStabilizer(self.variant, self.firmware_params, gyro,
-                                                dt=self.timing.dt)
-            self.onboard: OnboardController | OnboardStabilizer = self.stabilizer
-            self.uplink = Uplink(self.stabilizer.stabilizer)
+            self.onboard: OnboardController | OnboardStabilizer = OnboardStabilizer(
+                self.variant, self.firmware_params, gyro, dt=self.timing.dt)
+            self.uplink = Uplink(self.onboard.stabilizer)
             self.pub_sp = self.publisher_for(S.cmd_position)
             self.pub_full = self.publisher_for(S.setpoint)
             self.pub_events = self.publisher_for(S.events)
@@ -213,14 +212,16 @@ class ControllerNode(SimNode):
             self.uplink.receive([Sent(now_ms, None, str(c.get("name")), c.get("args") or {})
                                  for c in self._asap])
             self._asap = []
-        pwm = self.stabilizer.step(k, est, self.uplink)
+        onboard = self.onboard
+        assert isinstance(onboard, OnboardStabilizer)
+        pwm = onboard.step(k, est, self.uplink)
         if batch:  # handed over in tick k + 1, as on the fast path
             self.uplink.receive(batch)
         t = k * self.dt_ns
         enc = self.enc
         if position_tick:
-            stab = self.stabilizer.stabilizer
-            self.pub_vel.send(enc.vector_world(t, self.stabilizer.fc.velocity_setpoint))
+            stab = onboard.stabilizer
+            self.pub_vel.send(enc.vector_world(t, onboard.fc.velocity_setpoint))
             self.pub_sp.send(enc.pose_setpoint(t, setpoint_of(stab)))
             self.pub_full.send(enc.encode(S.setpoint, t, position=setpoint_record(stab)))
         for text in self.uplink.drain():

@@ -101,6 +101,7 @@ class RecorderNode(SimNode):
         self.counts: dict[str, int] = {}
         self._ids: dict[str, int] = {}
         self.streams = recorded(isinstance(self.plan, SequencePlan))
+        self._counted = _counted(self.streams)
         ns_topics = {s.topic: self.resolve_topic_name(s.topic) for s in self.streams}
         self.topic_names = ns_topics
         for s in self.streams:
@@ -227,7 +228,7 @@ class RecorderNode(SimNode):
             return None
         published = end.get("published", {})
         exp = {}
-        plant_topics, per_tick, per_position_tick = _counted(self.streams)
+        plant_topics, per_tick, per_position_tick = self._counted
         for rel in plant_topics:
             name = self.topic_names[rel]
             exp[name] = int(published.get(name, 0))
