@@ -128,10 +128,10 @@ class Stream:
 
     @property
     def per_tick(self) -> bool:
-        """Carried by the per-tick telemetry (TICK or POSITION_TICK; a JSON string such as
-        ``commands`` is node-graph plumbing, and a sequence plan's ``setpoint`` is encoded
-        message by message: neither is telemetry)."""
-        return self.rate in (TICK, POSITION_TICK) and self.telemetry and self.msgtype != STRING
+        """Carried by the per-tick telemetry (TICK or POSITION_TICK, unless ``telemetry`` is
+        false: ``commands`` is node-graph plumbing, a sequence plan's ``setpoint`` is
+        encoded message by message)."""
+        return self.rate in (TICK, POSITION_TICK) and self.telemetry
 
     def frame_id(self, base_frame: str) -> str:
         return base_frame if self.frame == BASE else self.frame
@@ -180,7 +180,7 @@ _TABLE = (
                "the setpoint the drone's commander handed its controller (whatever its "
                "modes), and nobody but the recorder reads it"),
     Stream("commands", "commands", STRING, POSITION_TICK, "commander", ("controller", "plant"),
-           latched=False, recorded=False, graph_only=True, plans="sequence",
+           latched=False, recorded=False, graph_only=True, plans="sequence", telemetry=False,
            why="a sequence plan's ground station → drone: JSON {tick, t, commands: [{ms, "
                "plan_t, name, args}]} on every position tick (an empty list most ticks; "
                "the lockstep waits for it), each command a Stabilizer method with cflib's "
