@@ -172,7 +172,7 @@ def test_kernel_noise_in_chunks_of_ticks_resumes_exactly():
     k0 = 0
     while not eng.IS[:, K.DONE].all():
         K.fly_chunk(cols, np.int64(k0), 37, white, eng.P, *eng._kernel_args(),
-                    np.zeros((0, K.N_TEL)))
+                    np.zeros((0, K.N_TEL)), *K.no_sequence())
         k0 += 37
     assert [eng._summary(j) for j in range(eng.n)] == base
     assert {r["status"] for r in base} >= {"complete", "crashed"}

@@ -38,12 +38,14 @@ def _stage_code() -> dict[str, tuple[str, str]]:
     c = numba.typeof(eng.c)
     i, flag = t.int64, t.boolean
     sigs = {
-        "_lanes_pid_pos": (b, i, i, i, i, i, flag, c),
+        "_lanes_pid_pos": (b, i, i, i, i, i, flag, i, c),
         "_lanes_pid_att": (b, i, i, i, i, i, flag, flag, t.float64),
         "_lanes_gyro_lpf": (b, i, i, i, i, c),
         "_lanes_position": (b, i, c),
+        "_lanes_attitude": (b, i, c),
         "_lanes_rates_and_mix": (b, bi, i, c),
-        "_lanes_plant": (b, bi, i, c),
+        "_yaw_setpoint": (b, bi, i, c),
+        "_lanes_plant": (b, bi, i, i, c),
     }
     out = {}
     for name, sig in sigs.items():
@@ -61,7 +63,7 @@ def test_kernel_stages_have_no_fused_multiply_add_and_firmware_is_float32() -> N
         assert not FUSED.findall(asm), (name, FUSED.findall(asm)[:5])
         assert not FUSED.findall(llvm), (name, FUSED.findall(llvm)[:5])
     for name in ("_lanes_pid_pos", "_lanes_pid_att", "_lanes_gyro_lpf", "_lanes_position",
-                 "_lanes_rates_and_mix"):
+                 "_lanes_attitude", "_lanes_rates_and_mix"):
         asm = code[name][0]
         assert SINGLE.search(asm), name       # the firmware's arithmetic is float32 …
         assert not DOUBLE.search(asm), name   # … and never widened to double

@@ -91,6 +91,19 @@ def pick_engine(engine: str) -> str:
     return "reference"
 
 
+_SEQUENCE_WARNED = False
+
+
+def _sequence_batch_engine(engine: str) -> None:
+    """A batch of sequence-plan flights flies on the reference core: say so once when
+    another engine was asked."""
+    global _SEQUENCE_WARNED
+    if engine != "reference" and not _SEQUENCE_WARNED:
+        _SEQUENCE_WARNED = True
+        print("crazyflie-sil: the compiled kernel does not fly batches of sequence plans yet;"
+              " flying the reference core", file=sys.stderr)
+
+
 def run_batch(cfg: RunConfig, plan: FlightPlan | SequencePlan,
               params: Sequence[Mapping[str, float]],
               seeds: Sequence[int], *, workers: int | None = None,
@@ -123,9 +136,7 @@ def run_batch(cfg: RunConfig, plan: FlightPlan | SequencePlan,
     if not seeds:
         return []
     if isinstance(plan, SequencePlan):
-        from crazyflie_sil.sim.fast import sequence_engine
-
-        sequence_engine(engine)  # the reference core, said once if another was asked
+        _sequence_batch_engine(engine)  # the reference core, said once if another was asked
         from .compiled import usable_cores
 
         n_proc = min(len(seeds), usable_cores() if workers is None else max(1, int(workers)))

@@ -176,7 +176,7 @@ class CompiledEngine:
         self.S, self.IS = K.new_state(self.n)
         self.P = (K.pcg_rows(self.seeds) if noise == "kernel"
                   else np.zeros((self.n, K.N_PCG), dtype=np.uint64))
-        nw = len(plan.waypoints)
+        nw = len(self.wp)
         cols = (nw + 7) // 8 * 8  # whole cache lines per flight (threads: no false sharing)
         self.t_start = np.full((self.n, cols), -1, dtype=np.int64)
         self.t_reached = np.full((self.n, cols), -1, dtype=np.int64)
@@ -234,7 +234,10 @@ class CompiledEngine:
                 raise NotImplementedError("compiled batch: unexpected attitude PID set-up")
         if pos.thrust_scale != self.thrust_scale:
             raise NotImplementedError("compiled batch: thrust scales differ")
-        out = (gains, (pos.thrust_base, pos.thrust_min, pos.roll_limit, pos.pitch_limit),
+
+        yaw_max_delta = f32(f.get("pid_attitude.yawMaxDelta", 0.0))
+        out = (gains, (pos.thrust_base, pos.thrust_min, pos.roll_limit, pos.pitch_limit,
+                       yaw_max_delta),
                int(f["powerDist.idleThrust"]))
         self._rows[key] = out
         return out
@@ -247,7 +250,7 @@ class CompiledEngine:
 
     def _setup_constants(self) -> None:
         """The batch's shared constants, from the core objects' public read-outs."""
-        cfg, plan = self.cfg, self.plan
+        cfg = self.cfg
         vp = cfg.vehicle
         plant = Plant(vp)
         motors, body = plant.motors, plant.body
@@ -263,9 +266,6 @@ class CompiledEngine:
         jx, jy, jz = body.gyro_coupling
         dkx, dky, dkz = body.drag_per_mass
         b0, b1, b2, a1, a2 = self.pf
-        self.wp = np.array([w.position for w in plan.waypoints], dtype=float)
-        self.wdir = np.ascontiguousarray(waypoint_directions(plan))
-        self.hold = np.array([round(w.hold / dt) for w in plan.waypoints], dtype=np.int64)
         self.c = K.Constants(
             new=cfg.firmware_variant == "2026.08", rk4=vp.integrator == "rk4",
             gyro_on=hz > 0.0, correlated=gm_a != 0.0,
@@ -277,14 +277,23 @@ class CompiledEngine:
             alpha=motors.lag_alpha, max_step=motors.max_rpm_step, inv_m=body.inv_mass,
             inv_ixx=inv_ixx, inv_iyy=inv_iyy, inv_izz=inv_izz, jx=jx, jy=jy, jz=jz,
             gravity=body.gravity, drag=body.has_drag, dkx=dkx, dky=dky, dkz=dkz,
-            mg=plant.weight, bb_xy=vp.bbox_xy, bb_z=vp.bbox_z,
-            gm_a=gm_a, tol2=plan.tolerance * plan.tolerance,
+            mg=plant.weight, bb_xy=vp.bbox_xy, bb_z=vp.bbox_z, gm_a=gm_a,
+            k_first=timing(dt).first_position_tick, deg=_DEG,
+            fw_n=timing(dt).firmware_per_plant, rpm_to_rad=RPM_TO_RAD_S, two=2.0,
+            **self._plan_constants())
+
+    def _plan_constants(self) -> dict[str, Any]:
+        """The plan's part of :class:`~.kernel.Constants`, and its waypoint arrays."""
+        plan, dt = self.plan, self.cfg.vehicle.dt
+        self.wp = np.array([w.position for w in plan.waypoints], dtype=float)
+        self.wdir = np.ascontiguousarray(waypoint_directions(plan))
+        self.hold = np.array([round(w.hold / dt) for w in plan.waypoints], dtype=np.int64)
+        return dict(
+            tol2=plan.tolerance * plan.tolerance,
             # the attitude yaw setpoint as controllerPid makes it from the plan's constant yaw
             # (float32, capAngle), once for the whole flight
             yaw_sp=float(cap_angle(f32(plan.yaw_deg))), plan_yaw=plan.yaw_deg,
-            max_tick=last_tick(plan.timeout, dt), k_first=timing(dt).first_position_tick,
-            deg=_DEG, fw_n=timing(dt).firmware_per_plant,
-            rpm_to_rad=RPM_TO_RAD_S, two=2.0)
+            max_tick=last_tick(plan.timeout, dt), seq=False, k_complete=-1)
 
     # ------------------------------------------------------------------ flying
     def _kernel_args(self) -> tuple[Any, ...]:
@@ -306,7 +315,7 @@ class CompiledEngine:
         while len(cols):
             for i, j in enumerate(cols.tolist()):
                 rngs[j - lo].standard_normal(out=white[i])
-            K.fly_chunk(cols, k0, self.chunk, white, self.P, *args, _NO_T)
+            K.fly_chunk(cols, k0, self.chunk, white, self.P, *args, _NO_T, *K.no_sequence())
             k0 += self.chunk
             cols = cols[done[cols] == 0]
 
@@ -409,7 +418,7 @@ class CompiledEngine:
         def call(k0: int, T: np.ndarray) -> tuple[np.ndarray, bool]:
             if self.noise == "numpy":
                 rng.standard_normal(out=white[0])
-            K.fly_chunk(cols, k0, ticks_per_call, white, self.P, *args, T)
+            K.fly_chunk(cols, k0, ticks_per_call, white, self.P, *args, T, *K.no_sequence())
             if not iv[K.DONE]:
                 return T, False
             # the last tick recorded: the loop's end, or the one before a crash

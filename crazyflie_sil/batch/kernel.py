@@ -85,6 +85,18 @@ from llvmlite import ir
 from numba import njit, prange, types
 from numba.extending import intrinsic
 
+from crazyflie_sil.batch.kernel_commander import CI_PLANNER, CI_PRIORITY, commander_tick
+from crazyflie_sil.batch.kernel_layout import (
+    N_SP,
+    SP_ATT,
+    SP_MODE,
+    SP_POS,
+    SP_QUAT,
+    SP_RATE,
+    SP_THRUST,
+    SP_VBODY,
+    SP_VEL,
+)
 from crazyflie_sil.batch.summaries import BOX_X, BOX_Y, BOX_Z, NONFINITE, TILT
 from crazyflie_sil.flight.status import Status
 from crazyflie_sil.model.rigid_body import drag_acceleration
@@ -119,7 +131,7 @@ N_FLOAT = (YR_SP + 1 + 7) // 8 * 8              # rows padded to whole 64-byte c
 
 # ---------------------------------------------------------------- int state IS[j, :]
 C_ROLL, C_PITCH, C_YAW = 0, 1, 2                # the last non-zero controls (int16)
-PREV_MODE = 3                                   # 2026.08 previous setpoint mode (0/1)
+PREV_MODE = 3                                   # the previous setpoint's modes (_mode_code)
 ON_GROUND = 4
 STATUS = 5
 INDEX = 6                                       # commander: active waypoint
@@ -130,6 +142,7 @@ K_LOOP = 10                                     # run_fast's k when the loop end
 CRASH = 11                                      # crash code
 DONE = 12
 M1 = 13                                         # the motor commands m1 … m4 of the last tick
+MF1 = 17                                        # … after the supervisor (sequence plans)
 N_INT = 24                                      # padded to three cache lines
 
 # ---------------------------------------------------------------- gains G[j, pid, field]
@@ -139,7 +152,8 @@ KP, KI, KD, KFF, ILIM, OLIM = range(6)
 N_PIDS, N_FIELDS = 12, 6
 # per-flight limits L[j, :]
 L_THRUST_BASE, L_THRUST_MIN, L_ROLL_LIMIT, L_PITCH_LIMIT = range(4)
-N_LIMITS = 4
+L_YAW_MAX_DELTA = 4                             # 2026.08 pid_attitude.yawMaxDelta (0 = off)
+N_LIMITS = 5
 
 # status codes: the Status enum's (flight/status.py; the numba code stores integers)
 WAITING, FLYING, COMPLETE, CRASHED, TIMEOUT = (s.code for s in (
@@ -183,6 +197,14 @@ _F_INT16_MAX = _f32(32767.0)
 _F_UINT16_MAX = _f32(65535.0)
 _F_INT32_MAX = _f32(2147483648.0)   # float32(INT32_MAX) rounds up to 2³¹
 _F_INT32_MIN = _f32(-2147483648.0)
+_F0_5 = _f32(0.5)
+_F1 = _f32(1.0)
+_F2 = _f32(2.0)
+_F540 = _f32(540.0)
+_RAD_TO_DEG = _F180 / _PI_F                 # math3d.h degrees(): (180.0f / M_PI_F) * x
+_ATT_UPDATE_DT = _F1 / _f32(500.0)          # ATTITUDE_UPDATE_DT: (float)(1.0f/ATTITUDE_RATE)
+_DISABLE, _ABS, _VELOCITY = 0, 1, 2         # stab_mode_t
+POSITION_MODE_CODE = 1 + 3 + 9 + 243        # x, y, z and yaw modeAbs (_mode_code)
 
 
 class Constants(NamedTuple):
@@ -237,6 +259,8 @@ class Constants(NamedTuple):
     plan_yaw: float      # the plan's yaw as the commander sends it (deg)
     max_tick: int
     k_first: int
+    seq: bool            # a sequence plan (the stabilizer's setpoint path, no waypoints)
+    k_complete: int      # a sequence plan's complete tick (SequenceClock.complete_tick)
     deg: float           # 180/π (sim/onboard.py)
     rpm_to_rad: float    # MotorModel's RPM → rad/s (telemetry)
     two: float           # 2.0 at run time: ``math.pow(r, two)`` is the C library's pow, as
@@ -399,14 +423,26 @@ _COSYAW, _SINYAW, _SPX, _SPY, _SPZ = range(_T0 + 16, _T0 + 21)  # position stage
 _DES_X, _MEAS_X, _DES_Y, _MEAS_Y, _MEAS_VX, _MEAS_VY = range(_T0 + 21, _T0 + 27)
 _VX_SP, _VY_SP, _VZ_SP, _UX, _UY, _UVZ = range(_T0 + 27, _T0 + 33)   # PID outputs
 _NGYY, _RRO, _PRO, _YRO = range(_T0 + 33, _T0 + 37)   # rate PID input and outputs
-N_B = _T0 + 37
+# the setpoint the controller gets this firmware tick (position in _SPX …, above): the
+# rest of its fields, float32 values (sequence plans; a waypoint plan's lanes hold zeros,
+# their plan's yaw in _SATY and modeAbs flags)
+_SVX, _SVY, _SVZ = range(_T0 + 37, _T0 + 40)             # velocity
+_SATR, _SATP, _SATY = range(_T0 + 40, _T0 + 43)          # attitude roll, pitch, yaw (deg)
+_SRTR, _SRTP, _SRTY = range(_T0 + 43, _T0 + 46)          # attitude rate (deg/s)
+_SQX, _SQY, _SQZ, _SQW = range(_T0 + 46, _T0 + 50)       # attitude quaternion
+_STH = _T0 + 50                                          # thrust
+_ABX, _ABY, _ABZ, _VBODY = range(_T0 + 51, _T0 + 55)     # modeAbs x/y/z, velocity_body (1/0)
+N_B = _T0 + 55
 _RR, _PR, _YR = RR_SP, PR_SP, YR_SP
 
 _IDLE = N_INT                                   # powerDist.idleThrust
 _M0 = M1                                        # motor commands m1 … m4
 _RESTF = N_INT + 1                              # plant: the lane comes to rest this tick
 _CRASHV = N_INT + 2                             # plant: crash code of this tick
-N_BI = N_INT + 3
+_MODE = N_INT + 3                               # the setpoint's 7 modes (x … quat)
+_NOSP = N_INT + 10                              # 1: no setpoint (a waypoint plan's start)
+_MF = MF1                                       # motors after the supervisor (sequence plans)
+N_BI = N_INT + 11
 
 
 # ---------------------------------------------------------------- lanes in and out
@@ -478,9 +514,11 @@ def _constrain(v: np.float32, lo: np.float32, hi: np.float32) -> np.float32:
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _lanes_pid_pos(B: np.ndarray, nv: int, pid: int, des_f: int, meas_f: int, out_f: int, new: bool,
-                   c: Constants) -> None:
+                   run_f: int, c: Constants) -> None:
     """``Pid2021.update`` / ``Pid2026.update`` with the D filter on, not a yaw angle, for
-    every lane: ``B[out_f] = pid(B[des_f], B[meas_f])``."""
+    every lane: ``B[out_f] = pid(B[des_f], B[meas_f])``. ``run_f`` ≥ 0: only lanes whose
+    ``B[run_f]`` is non-zero run it (a position PID outside modeAbs is not called: its state
+    stays, its output is not used)."""
     b = (PIDS + pid * PID_SLOTS) * LN
     g = (_G0 + pid * N_FIELDS) * LN
     dt = _f32(c.pos_dt)
@@ -526,11 +564,12 @@ def _lanes_pid_pos(B: np.ndarray, nv: int, pid: int, des_f: int, meas_f: int, ou
             output = output + kff * des
         if olim != _F0:
             output = _constrain(output, -olim, olim)
-        B[b + PREV * LN + ln] = prev
-        B[b + INTEG * LN + ln] = integ
-        B[b + D1 * LN + ln] = sf
-        B[b + D2 * LN + ln] = d1
-        B[out_f * LN + ln] = output
+        if run_f < 0 or B[run_f * LN + ln] != 0.0:
+            B[b + PREV * LN + ln] = prev
+            B[b + INTEG * LN + ln] = integ
+            B[b + D1 * LN + ln] = sf
+            B[b + D2 * LN + ln] = d1
+            B[out_f * LN + ln] = output
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -681,12 +720,81 @@ def _thrust_zero_idle(B: np.ndarray, BI: np.ndarray, ln: int, new: bool) -> None
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def _cap_angle(angle: np.float32) -> np.float32:
+    """``controller.cap_angle``: ``capAngle``'s float32 loops, beyond ±540 their result
+    computed in double as the reference does (it refuses ±2²⁷ and beyond, which no
+    setpoint it accepts reaches)."""
+    result = angle
+    if result > _F540 or result < -_F540:
+        x = np.float64(result)
+        if x > 0.0:
+            x = x - 360.0 * math.ceil((x - 180.0) / 360.0)
+        else:
+            x = x + 360.0 * math.ceil((-180.0 - x) / 360.0)
+        result = _f32(x)
+    while result > _F180:
+        result = result - _F360
+    while result < -_F180:
+        result = result + _F360
+    return result
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _yaw_setpoint(B: np.ndarray, BI: np.ndarray, ln: int, c: Constants) -> np.float32:
+    """``FirmwareController._yaw_setpoint``: attitudeDesired.yaw of this attitude tick from
+    lane ``ln``'s setpoint (``BI[_NOSP]``: a waypoint plan's "no setpoint", which holds the
+    yaw setpoint on 2021.06)."""
+    yaw_sp = _f32(B[YAW_SP * LN + ln])
+    mode_yaw = BI[(_MODE + 5) * LN + ln]
+    if mode_yaw == _VELOCITY:  # rate-controlled yaw moves the yaw angle setpoint
+        yaw_sp = yaw_sp + _f32(B[_SRTY * LN + ln]) * _ATT_UPDATE_DT
+        if c.new:
+            yaw_sp = _cap_angle(yaw_sp)
+            max_delta = _f32(B[(_L0 + L_YAW_MAX_DELTA) * LN + ln])
+            if max_delta != _F0:
+                yaw = _f32(B[_ATT_Y * LN + ln])
+                delta = _cap_angle(yaw_sp - yaw)
+                if delta > max_delta:
+                    yaw_sp = yaw + max_delta
+                elif delta < -max_delta:
+                    yaw_sp = yaw - max_delta
+    elif not c.new:
+        if BI[_NOSP * LN + ln] == 0:
+            yaw_sp = _f32(B[_SATY * LN + ln])
+    elif mode_yaw == _ABS:
+        yaw_sp = _f32(B[_SATY * LN + ln])
+    elif BI[(_MODE + 6) * LN + ln] == _ABS:
+        qx = _f32(B[_SQX * LN + ln])
+        qy = _f32(B[_SQY * LN + ln])
+        qz = _f32(B[_SQZ * LN + ln])
+        qw = _f32(B[_SQW * LN + ln])
+        q_yaw = _f32(math.atan2(np.float64(_F2 * (qw * qz + qx * qy)),
+                                np.float64(_F1 - _F2 * (qy * qy + qz * qz))))
+        yaw_sp = _RAD_TO_DEG * q_yaw
+    return _cap_angle(yaw_sp)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _mode_code(BI: np.ndarray, ln: int) -> int:
+    """Lane ``ln``'s seven modes as one integer (base 3): equal codes, equal mode structs
+    (the firmware's ``memcmp``)."""
+    code = 0
+    for i in range(6, -1, -1):
+        code = code * 3 + BI[(_MODE + i) * LN + ln]
+    return code
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def _lanes_position(B: np.ndarray, nv: int, c: Constants) -> None:
-    """``PositionController2021/2026.update`` (modeAbs on all axes, world-frame velocity
-    setpoint 0) for every lane, from ``_SPX…`` and the estimate, ``_COSYAW``/``_SINYAW``
-    of its yaw → ``ROLL_SP``, ``PITCH_SP``, ``THRUST``. The six PIDs run in the same order
-    in both variants; only their inputs and the output rotation differ."""
+    """``PositionController2021/2026.update`` for every lane, from the setpoint
+    (``_SPX…``, ``_SVX…``, the modeAbs flags ``_ABX…`` and ``_VBODY``; a waypoint plan's
+    lanes: modeAbs on all axes) and the estimate, ``_COSYAW``/``_SINYAW`` of its yaw →
+    ``ROLL_SP``, ``PITCH_SP``, ``THRUST``. The PIDs run in the same order in both variants;
+    only their inputs and the output rotation differ. An axis outside modeAbs skips its
+    position PID and takes the setpoint's velocity (world frame, or x, y yaw-aligned with
+    ``velocity_body``)."""
     new = c.new
+    seq = c.seq
     for ln in range(nv):
         cosyaw = _f32(B[_COSYAW * LN + ln])
         sinyaw = _f32(B[_SINYAW * LN + ln])
@@ -716,12 +824,31 @@ def _lanes_position(B: np.ndarray, nv: int, c: Constants) -> None:
         B[_MEAS_Y * LN + ln] = meas_y
         B[_MEAS_VX * LN + ln] = meas_vx
         B[_MEAS_VY * LN + ln] = meas_vy
-    _lanes_pid_pos(B, nv, PID_X, _DES_X, _MEAS_X, _VX_SP, new, c)
-    _lanes_pid_pos(B, nv, PID_Y, _DES_Y, _MEAS_Y, _VY_SP, new, c)
-    _lanes_pid_pos(B, nv, PID_Z, _SPZ, _EPZ, _VZ_SP, new, c)
-    _lanes_pid_pos(B, nv, PID_VX, _VX_SP, _MEAS_VX, _UX, new, c)
-    _lanes_pid_pos(B, nv, PID_VY, _VY_SP, _MEAS_VY, _UY, new, c)
-    _lanes_pid_pos(B, nv, PID_VZ, _VZ_SP, _VELZ, _UVZ, new, c)
+    _lanes_pid_pos(B, nv, PID_X, _DES_X, _MEAS_X, _VX_SP, new, _ABX if seq else -1, c)
+    _lanes_pid_pos(B, nv, PID_Y, _DES_Y, _MEAS_Y, _VY_SP, new, _ABY if seq else -1, c)
+    _lanes_pid_pos(B, nv, PID_Z, _SPZ, _EPZ, _VZ_SP, new, _ABZ if seq else -1, c)
+    if seq:  # axes outside modeAbs: the setpoint's velocity
+        for ln in range(nv):
+            cosyaw = _f32(B[_COSYAW * LN + ln])
+            sinyaw = _f32(B[_SINYAW * LN + ln])
+            gvx = _f32(B[_SVX * LN + ln])
+            gvy = _f32(B[_SVY * LN + ln])
+            body = B[_VBODY * LN + ln] != 0.0
+            if new:
+                if B[_ABX * LN + ln] == 0.0:
+                    B[_VX_SP * LN + ln] = gvx if body else gvx * cosyaw + gvy * sinyaw
+                if B[_ABY * LN + ln] == 0.0:
+                    B[_VY_SP * LN + ln] = gvy if body else gvy * cosyaw - gvx * sinyaw
+            else:
+                if B[_ABX * LN + ln] == 0.0:
+                    B[_VX_SP * LN + ln] = gvx * cosyaw - gvy * sinyaw if body else gvx
+                if B[_ABY * LN + ln] == 0.0:
+                    B[_VY_SP * LN + ln] = gvy * cosyaw + gvx * sinyaw if body else gvy
+            if B[_ABZ * LN + ln] == 0.0:
+                B[_VZ_SP * LN + ln] = _f32(B[_SVZ * LN + ln])
+    _lanes_pid_pos(B, nv, PID_VX, _VX_SP, _MEAS_VX, _UX, new, -1, c)
+    _lanes_pid_pos(B, nv, PID_VY, _VY_SP, _MEAS_VY, _UY, new, -1, c)
+    _lanes_pid_pos(B, nv, PID_VZ, _VZ_SP, _VELZ, _UVZ, new, -1, c)
     scale = _f32(c.thrust_scale)
     for ln in range(nv):
         ux = _f32(B[_UX * LN + ln])
@@ -817,14 +944,21 @@ def _mix(thrust: np.float32, roll: int, pitch: int, yaw: int) -> tuple[int, int,
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _lanes_rates_and_mix(B: np.ndarray, BI: np.ndarray, nv: int, c: Constants) -> None:
-    """The three attitude and three rate PIDs, ``saturate_int16`` and the mixer for every
-    lane (lanes with thrust 0 are redone in the scalar fix-up of :func:`_fly_lanes`)."""
+def _lanes_attitude(B: np.ndarray, nv: int, c: Constants) -> None:
+    """The three attitude PIDs for every lane → the rate setpoint ``_RR``, ``_PR``, ``_YR``."""
     new = c.new
     dt = c.att_dt
     _lanes_pid_att(B, nv, PID_ROLL, ROLL_SP, _ATT_R, _RR, new, False, dt)
     _lanes_pid_att(B, nv, PID_PITCH, PITCH_SP, _ATT_P, _PR, new, False, dt)
     _lanes_pid_att(B, nv, PID_YAW, YAW_SP, _ATT_Y, _YR, new, True, dt)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _lanes_rates_and_mix(B: np.ndarray, BI: np.ndarray, nv: int, c: Constants) -> None:
+    """The three rate PIDs, ``saturate_int16`` and the mixer for every lane (lanes with
+    thrust 0 are redone in the scalar fix-up of :func:`_fly_lanes`)."""
+    new = c.new
+    dt = c.att_dt
     for ln in range(nv):
         B[_NGYY * LN + ln] = -_f32(B[_GFY * LN + ln])
     _lanes_pid_att(B, nv, PID_RR, _RR, _GFX, _RRO, new, False, dt)
@@ -981,10 +1115,11 @@ def _check_crash(px: float, py: float, pz: float, vx: float, vy: float, vz: floa
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _lanes_plant(B: np.ndarray, BI: np.ndarray, nv: int, c: Constants) -> None:
-    """``Plant.step(pwm)`` with ``MotorModel.update`` for every lane, branch-free but for
-    the rest of ``Plant._rest``: ``BI[_RESTF]`` says the lane comes to rest (the scalar
-    fix-up does it), ``BI[_CRASHV]`` is the crash code otherwise (0 = none)."""
+def _lanes_plant(B: np.ndarray, BI: np.ndarray, nv: int, mo: int, c: Constants) -> None:
+    """``Plant.step(pwm)`` with ``MotorModel.update`` for every lane, the PWM counts from
+    ``BI[mo …]``, branch-free but for the rest of ``Plant._rest``: ``BI[_RESTF]`` says the
+    lane comes to rest (the scalar fix-up does it), ``BI[_CRASHV]`` is the crash code
+    otherwise (0 = none)."""
     rk4 = c.rk4
     for ln in range(nv):
         px = B[PX * LN + ln]
@@ -1005,10 +1140,10 @@ def _lanes_plant(B: np.ndarray, BI: np.ndarray, nv: int, c: Constants) -> None:
         r3 = B[R3 * LN + ln]
         r4 = B[R4 * LN + ln]
         on_ground = BI[ON_GROUND * LN + ln]
-        p1 = BI[_M0 * LN + ln]
-        p2 = BI[(_M0 + 1) * LN + ln]
-        p3 = BI[(_M0 + 2) * LN + ln]
-        p4 = BI[(_M0 + 3) * LN + ln]
+        p1 = BI[mo * LN + ln]
+        p2 = BI[(mo + 1) * LN + ln]
+        p3 = BI[(mo + 2) * LN + ln]
+        p4 = BI[(mo + 3) * LN + ln]
         # ---- MotorModel.update
         c3 = c.c3
         c2 = c.c2
@@ -1320,12 +1455,33 @@ def _commander(B: np.ndarray, BI: np.ndarray, nl: int, alive: np.ndarray, k: int
 
 # ================================================================ one firmware tick (lanes)
 @njit(cache=True, nogil=True, error_model="numpy")
+def _load_setpoint(B: np.ndarray, BI: np.ndarray, ln: int, sp: np.ndarray) -> None:
+    """A ``setpoint_t`` row (:mod:`.kernel_layout`) into lane ``ln``'s setpoint slots."""
+    for i in range(3):
+        B[(_SPX + i) * LN + ln] = sp[SP_POS + i]
+        B[(_SVX + i) * LN + ln] = sp[SP_VEL + i]
+        B[(_SATR + i) * LN + ln] = sp[SP_ATT + i]
+        B[(_SRTR + i) * LN + ln] = sp[SP_RATE + i]
+    for i in range(4):
+        B[(_SQX + i) * LN + ln] = sp[SP_QUAT + i]
+    B[_STH * LN + ln] = sp[SP_THRUST]
+    B[_VBODY * LN + ln] = sp[SP_VBODY]
+    for i in range(7):
+        BI[(_MODE + i) * LN + ln] = np.int64(sp[SP_MODE + i])
+    B[_ABX * LN + ln] = 1.0 if BI[_MODE * LN + ln] == _ABS else 0.0
+    B[_ABY * LN + ln] = 1.0 if BI[(_MODE + 1) * LN + ln] == _ABS else 0.0
+    B[_ABZ * LN + ln] = 1.0 if BI[(_MODE + 2) * LN + ln] == _ABS else 0.0
+    BI[_NOSP * LN + ln] = 0
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def _firmware_tick(B: np.ndarray, BI: np.ndarray, nv: int, nl: int, alive: np.ndarray,
-                   tick: int, has_sp: bool, c: Constants) -> None:
+                   tick: int, c: Constants) -> None:
     """``FirmwareController.step`` of firmware tick ``tick`` for every lane, on this plant
-    tick's estimate (``B[_E0 …]``) and setpoint (``has_sp``; on position ticks ``_SPX …``):
-    gyro low-pass, setpoint-mode change, then either the thrust-zero rule alone (odd
-    ticks) or the attitude and rate PIDs, the position stage every 10th tick, and mixing."""
+    tick's estimate (``B[_E0 …]``) and each lane's setpoint (``_SPX …``, ``_SVX …``,
+    ``BI[_MODE …]``): gyro low-pass, setpoint-mode change, then either the thrust-zero rule
+    alone (odd ticks) or the yaw setpoint, the position stage every 10th tick, the manual
+    overrides of disabled axes, the attitude PIDs, rate mode, the rate PIDs and mixing."""
     new = c.new
     if c.gyro_on:
         _lanes_gyro_lpf(B, nv, GX1, _GYX, _GFX, c)
@@ -1336,11 +1492,13 @@ def _firmware_tick(B: np.ndarray, BI: np.ndarray, nv: int, nl: int, alive: np.nd
             B[_GFX * LN + ln] = _f32(B[_GYX * LN + ln])
             B[_GFY * LN + ln] = _f32(B[_GYY * LN + ln])
             B[_GFZ * LN + ln] = _f32(B[_GYZ * LN + ln])
-    if new:
-        for ln in range(nl):
-            if alive[ln] and has_sp != (BI[PREV_MODE * LN + ln] == 1):
-                BI[PREV_MODE * LN + ln] = 1 if has_sp else 0
-                _reinitialize(B, ln)
+    for ln in range(nl):  # setpointModeChanged: 2026.08 re-initialises
+        if alive[ln]:
+            code = _mode_code(BI, ln)
+            if code != BI[PREV_MODE * LN + ln]:
+                BI[PREV_MODE * LN + ln] = code
+                if new:
+                    _reinitialize(B, ln)
     if tick % ATTITUDE_DIVIDER != 0:
         # not an attitude tick: thrust, controls and motors are the last tick's, unless
         # the thrust is 0 (then reset, motors at the mixer's output for thrust 0)
@@ -1348,19 +1506,35 @@ def _firmware_tick(B: np.ndarray, BI: np.ndarray, nv: int, nl: int, alive: np.nd
             if alive[ln] and B[THRUST * LN + ln] == 0.0:
                 _thrust_zero_idle(B, BI, ln, new)
         return
-    if has_sp:
-        yaw_sp = _f32(c.yaw_sp)  # already capAngle'd (compiled.py)
-        for ln in range(nv):
-            B[YAW_SP * LN + ln] = yaw_sp
-    # position and velocity PIDs on every 10th tick (these always have a setpoint: the
-    # commander gives the first one on the first of them)
+    for ln in range(nl):
+        if alive[ln]:
+            B[YAW_SP * LN + ln] = _yaw_setpoint(B, BI, ln, c)
+    # position and velocity PIDs on every 10th tick, whatever the modes
     if tick % POSITION_DIVIDER == 0:
         _lanes_position(B, nv, c)
-    if not has_sp:  # manual overrides with the null setpoint
-        for ln in range(nv):
-            B[THRUST * LN + ln] = 0.0
-            B[ROLL_SP * LN + ln] = 0.0
-            B[PITCH_SP * LN + ln] = 0.0
+    for ln in range(nl):  # manual overrides: z disabled → thrust; x or y → roll, pitch
+        if not alive[ln]:
+            continue
+        if BI[(_MODE + 2) * LN + ln] == _DISABLE:
+            B[THRUST * LN + ln] = _f32(B[_STH * LN + ln])
+        if BI[_MODE * LN + ln] == _DISABLE or BI[(_MODE + 1) * LN + ln] == _DISABLE:
+            B[ROLL_SP * LN + ln] = _f32(B[_SATR * LN + ln])
+            B[PITCH_SP * LN + ln] = _f32(B[_SATP * LN + ln])
+    _lanes_attitude(B, nv, c)
+    if c.seq:  # rate mode for roll/pitch: the commanded rate replaces the attitude PID's
+        for ln in range(nl):
+            if not alive[ln]:
+                continue
+            if BI[(_MODE + 3) * LN + ln] == _VELOCITY:
+                B[_RR * LN + ln] = _f32(B[_SRTR * LN + ln])
+                if not new:  # attitudeControllerResetRollAttitudePID (2021.06 pidReset)
+                    B[(PIDS + PID_ROLL * PID_SLOTS + PREV) * LN + ln] = 0.0
+                    B[(PIDS + PID_ROLL * PID_SLOTS + INTEG) * LN + ln] = 0.0
+            if BI[(_MODE + 4) * LN + ln] == _VELOCITY:
+                B[_PR * LN + ln] = _f32(B[_SRTP * LN + ln])
+                if not new:
+                    B[(PIDS + PID_PITCH * PID_SLOTS + PREV) * LN + ln] = 0.0
+                    B[(PIDS + PID_PITCH * PID_SLOTS + INTEG) * LN + ln] = 0.0
     _lanes_rates_and_mix(B, BI, nv, c)
     for ln in range(nl):  # the scalar fix-up: thrust 0
         if alive[ln] and B[THRUST * LN + ln] == 0.0:
@@ -1369,7 +1543,7 @@ def _firmware_tick(B: np.ndarray, BI: np.ndarray, nv: int, nl: int, alive: np.nd
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _record(B: np.ndarray, BI: np.ndarray, T: np.ndarray, row: int, k: int,
-            position_tick: bool, c: Constants) -> None:
+            position_tick: bool, mo: int, c: Constants) -> None:
     """Lane 0's values of plant tick ``k`` into telemetry row ``row``: what the reference
     loop records, with the reference's operations for what it derives (rotor speed and
     thrust as ``MotorModel``'s read-outs, the estimate's angular rate, the 2026.08 velocity
@@ -1401,7 +1575,7 @@ def _record(B: np.ndarray, BI: np.ndarray, T: np.ndarray, row: int, k: int,
         T[row, T_ELX + i] = B[(_ELX + i) * LN + ln]
         T[row, T_EWX + i] = B[(WX + i) * LN + ln] + B[(_W0 + 9 + i) * LN + ln]
     for i in range(4):
-        T[row, T_M1 + i] = BI[(_M0 + i) * LN + ln]
+        T[row, T_M1 + i] = BI[(mo + i) * LN + ln]
     T[row, T_ATT_R] = B[ROLL_SP * LN + ln]
     T[row, T_ATT_P] = B[PITCH_SP * LN + ln]
     T[row, T_ATT_Y] = B[YAW_SP * LN + ln]
@@ -1416,7 +1590,7 @@ def _record(B: np.ndarray, BI: np.ndarray, T: np.ndarray, row: int, k: int,
         T[row, T_SPX] = B[_SPX * LN + ln]
         T[row, T_SPY] = B[_SPY * LN + ln]
         T[row, T_SPZ] = B[_SPZ * LN + ln]
-        T[row, T_SPYAW] = c.plan_yaw
+        T[row, T_SPYAW] = B[_SATY * LN + ln] if c.seq else c.plan_yaw
         vx = _f32(B[_VX_SP * LN + ln])
         vy = _f32(B[_VY_SP * LN + ln])
         if c.new:
@@ -1452,13 +1626,22 @@ def _fly_lanes(
     IS: np.ndarray, G: np.ndarray, L: np.ndarray, idle: np.ndarray,
     t_start: np.ndarray, t_reached: np.ndarray, t_done: np.ndarray, entries: np.ndarray,
     over: np.ndarray, wp: np.ndarray, wdir: np.ndarray, hold: np.ndarray, sig: np.ndarray,
-    gms: np.ndarray, c: Constants, T: np.ndarray,
+    gms: np.ndarray, c: Constants, T: np.ndarray, CC: np.ndarray, CCI: np.ndarray,
+    TPS: np.ndarray, TS: np.ndarray,
 ) -> None:
     """Flights ``cols`` (at most :data:`LANES`; ``white[ln]``: the normals of ``cols[ln]``)
     from tick ``k0`` for at most ``nt`` ticks, each until it ends (then ``IS[j, DONE]`` =
     1): ``run_fast``'s loop, all lanes at the same tick (see the block's comment above).
     With ``T`` of ``nt`` rows (else 0 rows), lane 0's telemetry of tick ``k0 + r`` goes to
-    row ``r`` (:func:`_record`)."""
+    row ``r`` (:func:`_record`).
+
+    ``c.seq``: a sequence plan — no waypoint commander; before each firmware tick every
+    lane's stabilizer setpoint path (:func:`.kernel_commander.commander_tick` on flight
+    ``j``'s rows ``CC[j]``, ``CCI[j]``, ``TPS[j]``) gives the setpoint and whether the
+    motors may run; the flight completes at plant tick ``c.k_complete``. The caller ends a
+    call where the ground station's next command is due (it is handed to the reference
+    objects between calls). With ``T``, ``TS[r]`` gets lane 0's setpoint of position tick
+    ``k0 + r`` (``N_SP`` fields), its planner state and commander priority."""
     nl = cols.shape[0]
     if nl > LN:
         raise ValueError("_fly_lanes: more flights than LANES")
@@ -1470,7 +1653,11 @@ def _fly_lanes(
     i_lo = np.zeros(LN, dtype=np.uint64)
     Z = np.zeros((LN, NZ_TICKS * 12))        # the lanes' next rows of normals
     alive = np.zeros(LN, dtype=np.bool_)
+    SPO = np.zeros((LN, N_SP))               # the lanes' setpoints of this firmware tick
+    allowed = np.ones(LN, dtype=np.bool_)
     n_alive = 0
+    seq = c.seq
+    mo = _MF if seq else _M0                 # the PWM counts the plant gets
     for ln in range(LN):
         _park_lane(B, BI, ln)
     for ln in range(nl):
@@ -1533,32 +1720,76 @@ def _fly_lanes(
         # ---- Sensors.measure, OnboardController's conversions
         _lanes_measure(B, nv, nl, alive, c)
         # ---- run_fast: the commander on position ticks (+ the sweep's overshoot)
-        if position_tick:
+        if position_tick and not seq:
             _commander(B, BI, nl, alive, k, cols, wp, wdir, hold, t_start, t_reached, t_done,
                        entries, over, c)
         # ---- the plant tick's firmware ticks (sim/timing.py): FirmwareController.step
+        if not seq:  # the waypoint commander's setpoint: x, y, z, yaw modeAbs, or none yet
+            for ln in range(nl):
+                if not alive[ln]:
+                    continue
+                for i in range(7):
+                    BI[(_MODE + i) * LN + ln] = 0
+                BI[_NOSP * LN + ln] = 0 if has_sp else 1
+                if has_sp:
+                    BI[_MODE * LN + ln] = _ABS
+                    BI[(_MODE + 1) * LN + ln] = _ABS
+                    BI[(_MODE + 2) * LN + ln] = _ABS
+                    BI[(_MODE + 5) * LN + ln] = _ABS
+                B[_ABX * LN + ln] = 1.0
+                B[_ABY * LN + ln] = 1.0
+                B[_ABZ * LN + ln] = 1.0
+                B[_SATY * LN + ln] = c.yaw_sp
         if position_tick:  # the commander's setpoint, the position stage's yaw
             for ln in range(nl):
                 if not alive[ln]:
                     continue
-                spi = BI[INDEX * LN + ln]
-                if spi >= nw:
-                    spi = nw - 1
-                B[_SPX * LN + ln] = wp[spi, 0]
-                B[_SPY * LN + ln] = wp[spi, 1]
-                B[_SPZ * LN + ln] = wp[spi, 2]
+                if not seq:
+                    spi = BI[INDEX * LN + ln]
+                    if spi >= nw:
+                        spi = nw - 1
+                    B[_SPX * LN + ln] = wp[spi, 0]
+                    B[_SPY * LN + ln] = wp[spi, 1]
+                    B[_SPZ * LN + ln] = wp[spi, 2]
                 # position_controller.yaw_cos_sin: cosf, sinf as rounded doubles
                 yaw = _f32(B[_ATT_Y * LN + ln]) * _PI_F / _F180
                 B[_COSYAW * LN + ln] = _f32(math.cos(np.float64(yaw)))
                 B[_SINYAW * LN + ln] = _f32(math.sin(np.float64(yaw)))
         for sub in range(fw_n):
-            _firmware_tick(B, BI, nv, nl, alive, fw_n * k + sub + 1, has_sp, c)
+            tick = fw_n * k + sub + 1
+            if seq:  # the stabilizer's setpoint path (commander, high-level, supervisor)
+                for ln in range(nl):
+                    if not alive[ln]:
+                        continue
+                    j = cols[ln]
+                    allowed[ln] = commander_tick(
+                        CC[j], CCI[j], TPS[j], tick, B[_EPX * LN + ln], B[_EPY * LN + ln],
+                        B[_EPZ * LN + ln], B[_VELX * LN + ln], B[_VELY * LN + ln],
+                        B[_VELZ * LN + ln], B[_ATT_R * LN + ln], B[_ATT_P * LN + ln],
+                        B[_ATT_Y * LN + ln], BI[_MF * LN + ln], BI[(_MF + 1) * LN + ln],
+                        BI[(_MF + 2) * LN + ln], BI[(_MF + 3) * LN + ln], SPO[ln])
+                    _load_setpoint(B, BI, ln, SPO[ln])
+            _firmware_tick(B, BI, nv, nl, alive, tick, c)
+            if seq:  # motorsStop() unless the supervisor allows them
+                for ln in range(nl):
+                    if alive[ln]:
+                        for i in range(4):
+                            BI[(_MF + i) * LN + ln] = BI[(_M0 + i) * LN + ln] \
+                                if allowed[ln] else 0
         if record and alive[0]:
-            _record(B, BI, T, r, k, position_tick, c)
+            _record(B, BI, T, r, k, position_tick, mo, c)
+            if seq and position_tick:
+                for i in range(N_SP):
+                    TS[r, i] = SPO[0, i]
+                TS[r, N_SP] = CCI[cols[0], CI_PLANNER]
+                TS[r, N_SP + 1] = CCI[cols[0], CI_PRIORITY]
         # ---- run_fast: complete? timeout? (no plant step then)
         for ln in range(nl):
             if not alive[ln]:
                 continue
+            if seq and k >= c.k_complete:
+                BI[STATUS * LN + ln] = COMPLETE
+                BI[K_END * LN + ln] = k
             if BI[STATUS * LN + ln] == COMPLETE:
                 BI[K_LOOP * LN + ln] = k
             elif k >= c.max_tick:
@@ -1571,7 +1802,7 @@ def _fly_lanes(
             alive[ln] = False
             n_alive -= 1
         # ---- the plant step, then the rest of a lane coming to rest; crashed?
-        _lanes_plant(B, BI, nv, c)
+        _lanes_plant(B, BI, nv, mo, c)
         for ln in range(nl):
             if not alive[ln]:
                 continue
@@ -1601,18 +1832,27 @@ def _fly_lanes(
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def no_sequence() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The sequence-plan arrays of a waypoint plan's call: empty, of the right types."""
+    return (np.zeros((0, 1)), np.zeros((0, 1), dtype=np.int64), np.zeros((0, 1, 1)),
+            np.zeros((0, N_SP + 2)))
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def fly_chunk(
     cols: np.ndarray, k0: int, nt: int, white: np.ndarray, P: np.ndarray, S: np.ndarray,
     IS: np.ndarray, G: np.ndarray, L: np.ndarray, idle: np.ndarray,
     t_start: np.ndarray, t_reached: np.ndarray, t_done: np.ndarray, entries: np.ndarray,
     over: np.ndarray, wp: np.ndarray, wdir: np.ndarray, hold: np.ndarray, sig: np.ndarray,
-    gms: np.ndarray, c: Constants, T: np.ndarray,
+    gms: np.ndarray, c: Constants, T: np.ndarray, CC: np.ndarray, CCI: np.ndarray,
+    TPS: np.ndarray, TS: np.ndarray,
 ) -> None:
     """Flights ``cols`` (``white[i]`` for ``cols[i]``) over ticks k0 … k0+nt−1, all in
     lockstep; releases the GIL, so threads can run it on different flights. ``T``: the
-    telemetry rows of ``cols[0]`` (0 rows: none)."""
+    telemetry rows of ``cols[0]`` (0 rows: none); ``CC`` … ``TS``: a sequence plan's
+    (:func:`_fly_lanes`; :func:`no_sequence` for a waypoint plan)."""
     _fly_lanes(cols, k0, nt, white, P, S, IS, G, L, idle, t_start, t_reached, t_done,
-               entries, over, wp, wdir, hold, sig, gms, c, T)
+               entries, over, wp, wdir, hold, sig, gms, c, T, CC, CCI, TPS, TS)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", parallel=True)
@@ -1627,13 +1867,14 @@ def fly_chunk_parallel(
     (``prange``)."""
     nb = (cols.shape[0] + LN - 1) // LN
     T = np.zeros((0, N_TEL))
+    CC, CCI, TPS, TS = no_sequence()
     for b in prange(nb):
         lo = b * LN
         hi = min(lo + LN, cols.shape[0])
         # contiguous copies: the same argument types as fly_chunk's, one compilation
         _fly_lanes(np.ascontiguousarray(cols[lo:hi]), k0, nt,
                    np.ascontiguousarray(white[lo:hi]), P, S, IS, G, L, idle, t_start, t_reached,
-                   t_done, entries, over, wp, wdir, hold, sig, gms, c, T)
+                   t_done, entries, over, wp, wdir, hold, sig, gms, c, T, CC, CCI, TPS, TS)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -1649,8 +1890,9 @@ def fly_block(
     white = np.zeros((1, 1, 12))
     k0 = np.int64(0)  # not the literal 0: the argument types of fly_chunk, one compilation
     T = np.zeros((0, N_TEL))
+    CC, CCI, TPS, TS = no_sequence()
     _fly_lanes(cols, k0, c.max_tick + 1, white, P, S, IS, G, L, idle, t_start, t_reached,
-               t_done, entries, over, wp, wdir, hold, sig, gms, c, T)
+               t_done, entries, over, wp, wdir, hold, sig, gms, c, T, CC, CCI, TPS, TS)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -34,7 +34,6 @@ command the drone handled (``{"t", "plan_t", "command", "args", "accepted", "rea
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,14 +41,14 @@ from typing import Any
 
 import numpy as np
 
-from crazyflie_sil.batch import ENGINES, pick_engine
+from crazyflie_sil.batch import pick_engine
 from crazyflie_sil.batch.summaries import MetricsProbe, TrackingProbe
 from crazyflie_sil.config import RunConfig
 from crazyflie_sil.flight.commander import COMPLETE, Commander
 from crazyflie_sil.flight.commander import status_text as flight_status_text
 from crazyflie_sil.flight.plan import FlightPlan, waypoint_plan
 from crazyflie_sil.flight.sequence import SequencePlan
-from crazyflie_sil.flight.status import Status, end_of_flight, last_tick
+from crazyflie_sil.flight.status import Status, end_of_flight, last_tick, timeout_reason
 from crazyflie_sil.interrupts import Interrupted, check
 from crazyflie_sil.model import Plant
 from crazyflie_sil.model.frames import rotate_inverse
@@ -95,31 +94,15 @@ class RunResult:
         }
 
 
-_SEQUENCE_WARNED = False
-
-
-def sequence_engine(engine: str) -> None:
-    """A sequence plan flies on the reference core: say so once when another was asked."""
-    global _SEQUENCE_WARNED
-    if engine not in ENGINES:
-        raise ValueError(f"engine: must be one of {', '.join(map(repr, ENGINES))}, "
-                         f"got {engine!r}")
-    if engine != "reference" and not _SEQUENCE_WARNED:
-        _SEQUENCE_WARNED = True
-        print("crazyflie-sil: the compiled kernel does not fly sequence plans yet; flying the "
-              "reference core", file=sys.stderr)
-
-
 def run_fast(cfg: RunConfig, plan: FlightPlan | SequencePlan, out: Path | str | None = None,
              namespace: str = "cf1", record: bool = True, engine: str = "auto") -> RunResult:
     """Fly ``plan`` with ``cfg`` on the fast path; write a bag to ``out`` if recording.
-    ``engine``: ``"auto"``, ``"compiled"`` or ``"reference"`` (module docstring); a
-    sequence plan always flies on the reference core."""
-    if isinstance(plan, SequencePlan):
-        sequence_engine(engine)
+    ``engine``: ``"auto"``, ``"compiled"`` or ``"reference"`` (module docstring)."""
     log = TickLog(Path(out), cfg, plan, namespace) if (record and out is not None) else None
     try:
         if isinstance(plan, SequencePlan):
+            if pick_engine(engine) == "compiled":
+                return _run_sequence_kernel(cfg, plan, log)
             return _run_sequence(cfg, plan, log)
         if pick_engine(engine) == "compiled":  # the batch's choice, one warning per process
             return _run_kernel(cfg, plan, log)
@@ -297,6 +280,80 @@ def _run_reference(cfg: RunConfig, plan: FlightPlan, log: TickLog | None,
             _interrupted(interrupted, result, log, k)
         elif log is not None:
             result.bag = log.close(k, result.to_dict())
+    return result
+
+
+def _run_sequence_kernel(cfg: RunConfig, plan: SequencePlan, log: TickLog | None
+                         ) -> RunResult:
+    """A sequence plan on the compiled kernel (``batch/compiled_sequence.py``), recorded in
+    the reference loop's order: each tick's record, then on position ticks its
+    ``controller/setpoint``, then the ``events`` of the commands handed over in it."""
+    from crazyflie_sil.batch import kernel as K
+    from crazyflie_sil.batch.compiled import crash_reason, telemetry_records
+    from crazyflie_sil.batch.compiled_sequence import SequenceEngine
+
+    dt = cfg.vehicle.dt
+    wall0 = time.perf_counter()
+    last = [0]  # the last tick recorded
+
+    def interrupted(exc: KeyboardInterrupt, k: int) -> None:
+        _interrupted(exc, RunResult(status=Status.INTERRUPTED.value, flight_time=None,
+                                    waypoints=[], ticks=k + 1, sim_time=k * dt,
+                                    wall_time=time.perf_counter() - wall0,
+                                    reason=_interrupt_reason(exc)), log, k)
+
+    try:
+        eng = SequenceEngine(cfg, plan, [{}], [cfg.seed], threads=1)
+    except KeyboardInterrupt as exc:  # while the kernel loads: nothing flown yet
+        interrupted(exc, 0)
+        raise
+
+    def sink(T: np.ndarray, TS: np.ndarray, events: list[tuple[int, str]]) -> None:
+        check()  # between two kernel calls: a safe point for a signal to stop the run
+        if log is None or not len(T):
+            return
+        rec = telemetry_records(T)
+        ks = rec["k"].astype(np.int64)
+        cuts = set(np.flatnonzero(rec["position_tick"]).tolist())
+        if events:
+            cuts.add(0)  # the commands arrive in the block's first tick
+        lo = 0
+        for i in sorted(cuts):
+            log.write_rows(rec[lo:i + 1])
+            lo = i + 1
+            k = int(ks[i])
+            if rec["position_tick"][i]:
+                log.setpoint(k, tuple(TS[i].tolist()))
+            if i == 0:
+                for _, text in events:
+                    log.event(k, text)
+        log.write_rows(rec[lo:])
+        last[0] = int(ks[-1])
+
+    try:
+        k = eng.fly_recorded_sequence(FLUSH_TICKS, sink)
+    except KeyboardInterrupt as exc:  # Ctrl-C / SIGTERM between two kernel calls
+        interrupted(exc, last[0])
+        raise
+    except BaseException:
+        if log is not None:  # the bag is closed, whatever went wrong
+            log.close(last[0], {"status": "aborted"})
+        raise
+    wall = time.perf_counter() - wall0
+    iv = eng.IS[0]
+    status = Status.of_code(int(iv[K.STATUS]))
+    reason = ""
+    if status == Status.TIMEOUT:
+        reason = timeout_reason(plan.timeout)
+    elif status == Status.CRASHED:
+        px, py, pz = (float(v) for v in eng.S[0, K.PX:K.PZ + 1])
+        reason = crash_reason(int(iv[K.CRASH]), px, py, pz, eng.c.bb_xy, eng.c.bb_z)
+    result = RunResult(status=status.value, flight_time=eng.clock.flight_time_at(status.value, k),
+                       waypoints=[], ticks=k + 1, sim_time=k * dt, wall_time=wall,
+                       reason=reason)
+    if log is not None:
+        log.status(k, status_text(status, k * dt))
+        result.bag = log.close(k, result.to_dict())
     return result
 
 
