@@ -214,14 +214,13 @@ def test_plan_gains_reach_the_stabilizer():
     assert onboard.fc.params["posCtlPid.zKi"] == pytest.approx(0.4)
 
 
-def test_other_engines_fly_the_reference_and_say_so_once(monkeypatch, capsys):
+def test_every_engine_flies_a_sequence_plan_alike(capsys):
     cfg, plan = _setup(PLANS / "hover_stream.yaml")
-    monkeypatch.setattr(fast, "_SEQUENCE_WARNED", False)
-    r1 = run_fast(cfg, plan, None, record=False, engine="compiled")
-    r2 = run_fast(cfg, plan, None, record=False, engine="auto")
-    err = capsys.readouterr().err
-    assert err.count("the compiled kernel does not fly sequence plans yet") == 1
-    assert r1.status == r2.status == "complete" and r1.ticks == r2.ticks
+    runs = [run_fast(cfg, plan, None, record=False, engine=e)
+            for e in ("compiled", "auto", "reference")]
+    assert capsys.readouterr().err == ""  # the kernel flies it: nothing to say
+    assert len({(r.status, r.ticks, r.flight_time) for r in runs}) == 1
+    assert runs[0].status == "complete"
     with pytest.raises(ValueError, match="^engine: "):
         run_fast(cfg, plan, None, record=False, engine="numba")
 

@@ -53,9 +53,9 @@ def test_cost_names(short_plan):
 
 @pytest.mark.slow
 def test_batch_flights_of_a_sequence_plan_equal_run_fast(short_plan, capsys, monkeypatch):
-    from crazyflie_sil.sim import fast
+    from crazyflie_sil import batch
 
-    monkeypatch.setattr(fast, "_SEQUENCE_WARNED", False)  # said once per process
+    monkeypatch.setattr(batch, "_SEQUENCE_WARNED", False)  # said once per process
     plan = load_plan(str(short_plan))
     cfg = load_config("lab4", None, 0, None, plan.gains)
     soft = {"posCtlPid.xKp": 1.0}
@@ -69,7 +69,7 @@ def test_batch_flights_of_a_sequence_plan_equal_run_fast(short_plan, capsys, mon
         assert 0.0 < summary["tracking_rms"] <= summary["tracking_max"] < 0.5
         assert summary["tracked_ticks"] > 300  # 100 Hz over the 3.5 s flown
     assert out[1]["tracking_rms"] > out[0]["tracking_rms"]  # a softer x gain lags more
-    assert "does not fly sequence plans yet" in capsys.readouterr().err  # said once
+    assert "does not fly batches of sequence plans yet" in capsys.readouterr().err
 
 
 @pytest.mark.slow
