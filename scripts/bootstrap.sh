@@ -22,7 +22,8 @@ fi
 # The compiled kernel compiles here, once per machine and kernel version (numba caches it
 # beside the source), not in a user's first flight.
 kstamp="$VENV/.crazyflie_sil-kernel"
-kwant="$(cat "$ROOT"/crazyflie_sil/batch/*.py | sha256sum | cut -d' ' -f1)"
+kwant="$("$VENV/bin/python" -c "from crazyflie_sil.batch.kernel_cache import sources_digest; \
+print(sources_digest())" 2>/dev/null || true)"
 if [ "$(cat "$kstamp" 2>/dev/null || true)" != "$kwant" ]; then
   echo "bootstrap: compiling the kernel (about half a minute, once)" >&2
   "$VENV/bin/python" -c "from crazyflie_sil.batch.compiled import warm_up; \

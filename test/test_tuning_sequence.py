@@ -52,10 +52,7 @@ def test_cost_names(short_plan):
 
 
 @pytest.mark.slow
-def test_batch_flights_of_a_sequence_plan_equal_run_fast(short_plan, capsys, monkeypatch):
-    from crazyflie_sil import batch
-
-    monkeypatch.setattr(batch, "_SEQUENCE_WARNED", False)  # said once per process
+def test_batch_flights_of_a_sequence_plan_equal_run_fast(short_plan):
     plan = load_plan(str(short_plan))
     cfg = load_config("lab4", None, 0, None, plan.gains)
     soft = {"posCtlPid.xKp": 1.0}
@@ -69,7 +66,17 @@ def test_batch_flights_of_a_sequence_plan_equal_run_fast(short_plan, capsys, mon
         assert 0.0 < summary["tracking_rms"] <= summary["tracking_max"] < 0.5
         assert summary["tracked_ticks"] > 300  # 100 Hz over the 3.5 s flown
     assert out[1]["tracking_rms"] > out[0]["tracking_rms"]  # a softer x gain lags more
-    assert "does not fly batches of sequence plans yet" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_a_sequence_plans_batch_on_the_kernel_equals_the_reference_core(short_plan):
+    plan = load_plan(str(short_plan))
+    cfg = load_config("lab4", "2026.08", 0, None, plan.gains)
+    params = [{}, {"posCtlPid.xKp": 1.0}, {"pid_rate.roll_kp": -250.0}]  # the last crashes
+    seeds = [0, 1, 2]
+    kernel = run_batch(cfg, plan, params, seeds, engine="compiled", workers=2)
+    assert kernel == run_batch(cfg, plan, params, seeds, engine="reference", workers=1)
+    assert [r["status"] for r in kernel] == ["complete", "complete", "crashed"]
 
 
 @pytest.mark.slow
@@ -111,5 +118,5 @@ def test_sequence_flights_on_two_processes_equal_one_process(short_plan):
     cfg = load_config("lab4", None, 0, None, plan.gains)
     params = [{}, {"posCtlPid.xKp": 1.0}, {"posCtlPid.yKp": 1.5}]
     seeds = [0, 1, 2]
-    assert run_batch(cfg, plan, params, seeds, workers=2) == \
-        run_batch(cfg, plan, params, seeds, workers=1)
+    assert run_batch(cfg, plan, params, seeds, engine="reference", workers=2) == \
+        run_batch(cfg, plan, params, seeds, engine="reference", workers=1)

@@ -23,11 +23,12 @@ the same dicts (tested):
 ``"auto"`` takes the kernel when :func:`compiled_available`, else says once why not and
 flies the reference.
 
-A sequence plan's flights fly on the reference core (the kernel does not fly them yet; said
-once when another engine was asked), one process per core (``workers``), with no waypoints
-or overshoot in their summaries but their tracking metrics (``tracking_rms``,
-``tracking_max``, ``tracked_ticks``: :class:`~.summaries.TrackingProbe`), which ``sweep``
-and ``tune`` minimise for them.
+A sequence plan's flights fly the same two ways: the kernel through
+:class:`~.compiled_sequence.SequenceEngine` (lanes as for waypoint plans; each flight's
+commands handed to its reference stabilizer between kernel calls), or the reference core,
+one process per core (``workers``). Their summaries have no waypoints or overshoot but their
+tracking metrics (``tracking_rms``, ``tracking_max``, ``tracked_ticks``:
+:class:`~.summaries.TrackingProbe`), which ``sweep`` and ``tune`` minimise for them.
 """
 
 from __future__ import annotations
@@ -91,19 +92,6 @@ def pick_engine(engine: str) -> str:
     return "reference"
 
 
-_SEQUENCE_WARNED = False
-
-
-def _sequence_batch_engine(engine: str) -> None:
-    """A batch of sequence-plan flights flies on the reference core: say so once when
-    another engine was asked."""
-    global _SEQUENCE_WARNED
-    if engine != "reference" and not _SEQUENCE_WARNED:
-        _SEQUENCE_WARNED = True
-        print("crazyflie-sil: the compiled kernel does not fly batches of sequence plans yet;"
-              " flying the reference core", file=sys.stderr)
-
-
 def run_batch(cfg: RunConfig, plan: FlightPlan | SequencePlan,
               params: Sequence[Mapping[str, float]],
               seeds: Sequence[int], *, workers: int | None = None,
@@ -135,20 +123,21 @@ def run_batch(cfg: RunConfig, plan: FlightPlan | SequencePlan,
     trees = [flight_params(cfg, plan, p) for p in params]
     if not seeds:
         return []
+    if pick_engine(engine) == "compiled":
+        from .compiled import CompiledEngine
+        from .compiled_sequence import SequenceEngine
+
+        threads = None if workers is None else max(1, int(workers))
+        kind = SequenceEngine if isinstance(plan, SequencePlan) else CompiledEngine
+        return kind(cfg, plan, params, seeds, threads=threads,  # type: ignore[arg-type]
+                    trees=trees).run(progress)
     if isinstance(plan, SequencePlan):
-        _sequence_batch_engine(engine)  # the reference core, said once if another was asked
         from .compiled import usable_cores
 
         n_proc = min(len(seeds), usable_cores() if workers is None else max(1, int(workers)))
         if n_proc > 1 and _spawn_works():
             return _fly_sequences_in_processes(cfg, plan, params, trees, seeds, n_proc,
                                                progress)
-    elif pick_engine(engine) == "compiled":
-        from .compiled import CompiledEngine
-
-        threads = None if workers is None else max(1, int(workers))
-        return CompiledEngine(cfg, plan, params, seeds, threads=threads,
-                              trees=trees).run(progress)
     fly = _fly_sequence if isinstance(plan, SequencePlan) else _fly_reference
     out = [fly(cfg, plan, p, t, s) for p, t, s in zip(params, trees, seeds, strict=True)]
     if progress is not None:

@@ -278,7 +278,7 @@ class CompiledEngine:
             inv_ixx=inv_ixx, inv_iyy=inv_iyy, inv_izz=inv_izz, jx=jx, jy=jy, jz=jz,
             gravity=body.gravity, drag=body.has_drag, dkx=dkx, dky=dky, dkz=dkz,
             mg=plant.weight, bb_xy=vp.bbox_xy, bb_z=vp.bbox_z, gm_a=gm_a,
-            k_first=timing(dt).first_position_tick, deg=_DEG,
+            deg=_DEG,
             fw_n=timing(dt).firmware_per_plant, rpm_to_rad=RPM_TO_RAD_S, two=2.0,
             **self._plan_constants())
 
@@ -293,7 +293,8 @@ class CompiledEngine:
             # the attitude yaw setpoint as controllerPid makes it from the plan's constant yaw
             # (float32, capAngle), once for the whole flight
             yaw_sp=float(cap_angle(f32(plan.yaw_deg))), plan_yaw=plan.yaw_deg,
-            max_tick=last_tick(plan.timeout, dt), seq=False, k_complete=-1)
+            max_tick=last_tick(plan.timeout, dt), k_first=timing(dt).first_position_tick,
+            seq=False, k_complete=-1)
 
     # ------------------------------------------------------------------ flying
     def _kernel_args(self) -> tuple[Any, ...]:

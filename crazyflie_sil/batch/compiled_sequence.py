@@ -19,6 +19,7 @@ as the reference loop's handing it between measurement and firmware tick.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -27,6 +28,7 @@ import numpy as np
 from crazyflie_sil.config import RunConfig
 from crazyflie_sil.firmware.stabilizer import Stabilizer
 from crazyflie_sil.flight.sequence import SequencePlan
+from crazyflie_sil.flight.status import FLIGHT_ENDS, timeout_reason
 from crazyflie_sil.sim.ground import GroundStation, Sent, SequenceClock, Uplink
 from crazyflie_sil.sim.timing import timing
 
@@ -34,8 +36,11 @@ from . import kernel as K
 from .compiled import CompiledEngine
 from .kernel_commander import N_C, N_CI, TP_ROWS, load_state, new_commander_state, store_state
 from .kernel_layout import N_SP, PIECE_FLOATS
+from .summaries import crash_reason, summary_metrics
 
 __all__ = ["SequenceEngine", "SequenceSink"]
+
+_STATUS = {s.code: s.value for s in FLIGHT_ENDS}  # the kernel's end codes → status text
 
 SequenceSink = Callable[[np.ndarray, np.ndarray, list[tuple[int, str]]], None]
 """``sink(T, TS, events)``: a call's telemetry rows, its setpoint rows (position ticks) and
@@ -75,7 +80,10 @@ class SequenceEngine(CompiledEngine):
         self.wp = np.zeros((0, 3))
         self.wdir = np.zeros((0, 3))
         self.hold = np.zeros(0, dtype=np.int64)
+        fw_n = timing(dt).firmware_per_plant
+        first = self.clock.first_ms  # flying (tracked) from the tick it is handed over in
         return dict(tol2=0.0, yaw_sp=0.0, plan_yaw=0.0, max_tick=self.clock.max_tick,
+                    k_first=self.clock.max_tick + 1 if first is None else first // fw_n,
                     seq=True, k_complete=self.clock.complete_tick)
 
     def _hand_over(self, j: int, k: int) -> list[tuple[int, str]]:
@@ -88,10 +96,69 @@ class SequenceEngine(CompiledEngine):
         load_state(stab, self.CC[j], self.CCI[j], self.TPS[j])
         return [(k, text) for text in uplink.drain()]
 
-    @property
-    def handed(self) -> int:
-        """Commands handed to flight 0 so far."""
-        return self.uplinks[0].handed
+    def _calls(self, cols: np.ndarray, fly: Callable[[np.ndarray, int, int], None]) -> None:
+        """Flights ``cols`` to their ends: ``fly(cols, k0, nt)`` ticks ``k0 … k0 + nt − 1``
+        per call, each call ending where the next command is due, whose hand-over to every
+        flight still flying comes before the next call."""
+        done = self.IS[:, K.DONE]
+        due = sorted(self.commands)
+        i = 0
+        k0 = 0
+        cols = cols[done[cols] == 0]
+        while len(cols):
+            if i < len(due) and due[i] == k0:
+                for j in cols.tolist():
+                    self._hand_over(j, k0)
+                i += 1
+            nt = self.c.max_tick + 1 - k0 if i >= len(due) else due[i] - k0
+            fly(cols, k0, nt)
+            k0 += nt
+            cols = cols[done[cols] == 0]
+
+    def _fly_block(self, lo: int, hi: int, white: np.ndarray | None) -> None:
+        """Flights lo … hi−1 from tick 0 to their ends, unrecorded (the batch)."""
+        args = self._kernel_args()
+        no_t = np.zeros((0, K.N_TEL))
+        no_ts = np.zeros((0, N_SP + 2))
+        rngs = [np.random.Generator(np.random.PCG64(s)) for s in self.seeds[lo:hi]]
+
+        def fly(cols: np.ndarray, k0: int, nt: int) -> None:
+            if self.noise == "kernel":
+                w = np.zeros((1, 1, 12))
+            else:  # each flight's numpy normals of these ticks, in its generator's order
+                w = np.empty((len(cols), nt, 12))
+                for r, j in enumerate(cols.tolist()):
+                    rngs[j - lo].standard_normal(out=w[r])
+            K.fly_chunk(cols, k0, nt, w, self.P, *args, no_t, self.CC, self.CCI, self.TPS,
+                        no_ts)
+
+        self._calls(np.arange(lo, hi, dtype=np.int64), fly)
+
+    def _summary(self, j: int) -> dict[str, Any]:
+        """Flight ``j``'s batch summary, as :func:`crazyflie_sil.batch._fly_sequence_flight`
+        makes it on the reference core."""
+        iv = self.IS[j]
+        status = _STATUS[int(iv[K.STATUS])]
+        k = int(iv[K.K_LOOP])
+        reason = ""
+        if status == "timeout":
+            reason = timeout_reason(self.plan.timeout)
+        elif status == "crashed":
+            px, py, pz = (float(v) for v in self.S[j, K.PX:K.PZ + 1])
+            reason = crash_reason(int(iv[K.CRASH]), px, py, pz, self.c.bb_xy, self.c.bb_z)
+        dt = self.c.dt
+        n = int(iv[K.TRK_N])
+        sum2, max2 = float(self.S[j, K.TRK_SUM2]), float(self.S[j, K.TRK_MAX2])
+        out: dict[str, Any] = {
+            "status": status, "reason": reason,
+            "flight_time": self.clock.flight_time_at(status, k), "waypoints": [],
+            "ticks": k + 1, "sim_time": round(k * dt, 6), "seed": self.seeds[j],
+            "params": dict(self.overrides[j])}
+        out.update(summary_metrics((), float(self.S[j, K.XY2MAX]),
+                                   reason if status == "crashed" else None))
+        out.update(tracking_rms=round(math.sqrt(sum2 / n), 6) if n else None,
+                   tracking_max=round(math.sqrt(max2), 6) if n else None, tracked_ticks=n)
+        return out
 
     def fly_recorded_sequence(self, ticks_per_call: int, sink: SequenceSink) -> int:
         """Fly flight 0 alone to its end, at most ``ticks_per_call`` ticks per kernel call and

@@ -85,6 +85,7 @@ from llvmlite import ir
 from numba import njit, prange, types
 from numba.extending import intrinsic
 
+from crazyflie_sil.batch import kernel_cache  # noqa: F401  (clears a stale numba cache)
 from crazyflie_sil.batch.kernel_commander import CI_PLANNER, CI_PRIORITY, commander_tick
 from crazyflie_sil.batch.kernel_layout import (
     N_SP,
@@ -126,7 +127,9 @@ PREV, INTEG, D1, D2 = range(4)  # PREV: previous error (2021.06) / measurement (
 GM = PIDS + 12 * PID_SLOTS                      # 12 Gauss-Markov noise states
 XY2MAX = GM + 12                                # max of qx² + qy² (true attitude)
 RR_SP, PR_SP, YR_SP = XY2MAX + 1, XY2MAX + 2, XY2MAX + 3  # rateDesired (last attitude tick)
-N_FLOAT = (YR_SP + 1 + 7) // 8 * 8              # rows padded to whole 64-byte cache lines:
+TRK_SUM2, TRK_MAX2 = YR_SP + 1, YR_SP + 2       # sequence plans: Σ and max of the squared
+#                                                 distance to the position setpoint tracked
+N_FLOAT = (TRK_MAX2 + 1 + 7) // 8 * 8           # rows padded to whole 64-byte cache lines:
 # threads fly neighbouring blocks of flights at the same time (no false sharing)
 
 # ---------------------------------------------------------------- int state IS[j, :]
@@ -143,6 +146,7 @@ CRASH = 11                                      # crash code
 DONE = 12
 M1 = 13                                         # the motor commands m1 … m4 of the last tick
 MF1 = 17                                        # … after the supervisor (sequence plans)
+TRK_N = 21                                      # sequence plans: position ticks tracked
 N_INT = 24                                      # padded to three cache lines
 
 # ---------------------------------------------------------------- gains G[j, pid, field]
@@ -258,7 +262,7 @@ class Constants(NamedTuple):
     yaw_sp: float        # controllerPid's attitude yaw setpoint (float32, capAngle'd)
     plan_yaw: float      # the plan's yaw as the commander sends it (deg)
     max_tick: int
-    k_first: int
+    k_first: int         # the first position tick (a sequence plan's: its first command's)
     seq: bool            # a sequence plan (the stabilizer's setpoint path, no waypoints)
     k_complete: int      # a sequence plan's complete tick (SequenceClock.complete_tick)
     deg: float           # 180/π (sim/onboard.py)
@@ -1783,6 +1787,20 @@ def _fly_lanes(
                     TS[r, i] = SPO[0, i]
                 TS[r, N_SP] = CCI[cols[0], CI_PLANNER]
                 TS[r, N_SP + 1] = CCI[cols[0], CI_PRIORITY]
+        if seq and position_tick and k >= c.k_first:
+            # TrackingProbe.tick: the truth's distance to an absolute x, y, z setpoint,
+            # from the plant tick the first command was handed over in
+            for ln in range(nl):
+                if not (alive[ln] and SPO[ln, SP_MODE] == _ABS
+                        and SPO[ln, SP_MODE + 1] == _ABS and SPO[ln, SP_MODE + 2] == _ABS):
+                    continue
+                d2 = (math.pow(B[PX * LN + ln] - SPO[ln, SP_POS], c.two)
+                      + math.pow(B[PY * LN + ln] - SPO[ln, SP_POS + 1], c.two)
+                      + math.pow(B[PZ * LN + ln] - SPO[ln, SP_POS + 2], c.two))
+                B[TRK_SUM2 * LN + ln] += d2
+                BI[TRK_N * LN + ln] += 1
+                if d2 > B[TRK_MAX2 * LN + ln]:
+                    B[TRK_MAX2 * LN + ln] = d2
         # ---- run_fast: complete? timeout? (no plant step then)
         for ln in range(nl):
             if not alive[ln]:

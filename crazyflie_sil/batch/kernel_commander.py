@@ -29,6 +29,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from crazyflie_sil.batch import kernel_cache  # noqa: F401  (clears a stale numba cache)
 from crazyflie_sil.batch.kernel_layout import (
     EV_ACC,
     EV_JERK,
