@@ -45,7 +45,7 @@ def _stage_code() -> dict[str, tuple[str, str]]:
         "_lanes_attitude": (b, i, c),
         "_lanes_rates_and_mix": (b, bi, i, c),
         "_yaw_setpoint": (b, bi, i, c),
-        "_lanes_plant": (b, bi, i, i, c),
+        "_lanes_plant": (b, bi, i, c),
     }
     out = {}
     for name, sig in sigs.items():

@@ -145,7 +145,8 @@ K_LOOP = 10                                     # run_fast's k when the loop end
 CRASH = 11                                      # crash code
 DONE = 12
 M1 = 13                                         # the motor commands m1 … m4 of the last tick
-MF1 = 17                                        # … after the supervisor (sequence plans)
+MC1 = 17                                        # sequence plans: the controller's own motor
+#                                                 commands (M1 … holds them after the supervisor)
 TRK_N = 21                                      # sequence plans: position ticks tracked
 N_INT = 24                                      # padded to three cache lines
 
@@ -445,7 +446,7 @@ _RESTF = N_INT + 1                              # plant: the lane comes to rest 
 _CRASHV = N_INT + 2                             # plant: crash code of this tick
 _MODE = N_INT + 3                               # the setpoint's 7 modes (x … quat)
 _NOSP = N_INT + 10                              # 1: no setpoint (a waypoint plan's start)
-_MF = MF1                                       # motors after the supervisor (sequence plans)
+_MC = MC1
 N_BI = N_INT + 11
 
 
@@ -520,9 +521,9 @@ def _constrain(v: np.float32, lo: np.float32, hi: np.float32) -> np.float32:
 def _lanes_pid_pos(B: np.ndarray, nv: int, pid: int, des_f: int, meas_f: int, out_f: int, new: bool,
                    run_f: int, c: Constants) -> None:
     """``Pid2021.update`` / ``Pid2026.update`` with the D filter on, not a yaw angle, for
-    every lane: ``B[out_f] = pid(B[des_f], B[meas_f])``. ``run_f`` ≥ 0: only lanes whose
-    ``B[run_f]`` is non-zero run it (a position PID outside modeAbs is not called: its state
-    stays, its output is not used)."""
+    every lane: ``B[out_f] = pid(B[des_f], B[meas_f])``; with ``run_f`` ≥ 0 a lane whose
+    ``B[run_f]`` is 0 keeps its state (a position PID outside modeAbs is not called; its
+    output is not used)."""
     b = (PIDS + pid * PID_SLOTS) * LN
     g = (_G0 + pid * N_FIELDS) * LN
     dt = _f32(c.pos_dt)
@@ -568,12 +569,14 @@ def _lanes_pid_pos(B: np.ndarray, nv: int, pid: int, des_f: int, meas_f: int, ou
             output = output + kff * des
         if olim != _F0:
             output = _constrain(output, -olim, olim)
-        if run_f < 0 or B[run_f * LN + ln] != 0.0:
-            B[b + PREV * LN + ln] = prev
-            B[b + INTEG * LN + ln] = integ
-            B[b + D1 * LN + ln] = sf
-            B[b + D2 * LN + ln] = d1
-            B[out_f * LN + ln] = output
+        # not run: the state kept (a select, so the loop stays SIMD; run_f < 0 is loop-
+        # invariant, and LLVM unswitches the loop on it)
+        keep = run_f >= 0 and B[run_f * LN + ln] == 0.0
+        B[b + PREV * LN + ln] = B[b + PREV * LN + ln] if keep else prev
+        B[b + INTEG * LN + ln] = B[b + INTEG * LN + ln] if keep else integ
+        B[b + D1 * LN + ln] = B[b + D1 * LN + ln] if keep else sf
+        B[b + D2 * LN + ln] = B[b + D2 * LN + ln] if keep else d1
+        B[out_f * LN + ln] = output
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -1119,11 +1122,10 @@ def _check_crash(px: float, py: float, pz: float, vx: float, vy: float, vz: floa
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _lanes_plant(B: np.ndarray, BI: np.ndarray, nv: int, mo: int, c: Constants) -> None:
-    """``Plant.step(pwm)`` with ``MotorModel.update`` for every lane, the PWM counts from
-    ``BI[mo …]``, branch-free but for the rest of ``Plant._rest``: ``BI[_RESTF]`` says the
-    lane comes to rest (the scalar fix-up does it), ``BI[_CRASHV]`` is the crash code
-    otherwise (0 = none)."""
+def _lanes_plant(B: np.ndarray, BI: np.ndarray, nv: int, c: Constants) -> None:
+    """``Plant.step(pwm)`` with ``MotorModel.update`` for every lane, branch-free but for
+    the rest of ``Plant._rest``: ``BI[_RESTF]`` says the lane comes to rest (the scalar
+    fix-up does it), ``BI[_CRASHV]`` is the crash code otherwise (0 = none)."""
     rk4 = c.rk4
     for ln in range(nv):
         px = B[PX * LN + ln]
@@ -1144,10 +1146,10 @@ def _lanes_plant(B: np.ndarray, BI: np.ndarray, nv: int, mo: int, c: Constants) 
         r3 = B[R3 * LN + ln]
         r4 = B[R4 * LN + ln]
         on_ground = BI[ON_GROUND * LN + ln]
-        p1 = BI[mo * LN + ln]
-        p2 = BI[(mo + 1) * LN + ln]
-        p3 = BI[(mo + 2) * LN + ln]
-        p4 = BI[(mo + 3) * LN + ln]
+        p1 = BI[_M0 * LN + ln]
+        p2 = BI[(_M0 + 1) * LN + ln]
+        p3 = BI[(_M0 + 2) * LN + ln]
+        p4 = BI[(_M0 + 3) * LN + ln]
         # ---- MotorModel.update
         c3 = c.c3
         c2 = c.c2
@@ -1480,12 +1482,14 @@ def _load_setpoint(B: np.ndarray, BI: np.ndarray, ln: int, sp: np.ndarray) -> No
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _firmware_tick(B: np.ndarray, BI: np.ndarray, nv: int, nl: int, alive: np.ndarray,
-                   tick: int, c: Constants) -> None:
+                   tick: int, general: bool, c: Constants) -> None:
     """``FirmwareController.step`` of firmware tick ``tick`` for every lane, on this plant
     tick's estimate (``B[_E0 …]``) and each lane's setpoint (``_SPX …``, ``_SVX …``,
     ``BI[_MODE …]``): gyro low-pass, setpoint-mode change, then either the thrust-zero rule
     alone (odd ticks) or the yaw setpoint, the position stage every 10th tick, the manual
-    overrides of disabled axes, the attitude PIDs, rate mode, the rate PIDs and mixing."""
+    overrides of disabled axes, the attitude PIDs, rate mode, the rate PIDs and mixing.
+    ``general`` False: every lane has a waypoint plan's setpoint (x, y, z and yaw modeAbs,
+    nothing else), so the branches of the other modes are known not to be taken."""
     new = c.new
     if c.gyro_on:
         _lanes_gyro_lpf(B, nv, GX1, _GYX, _GFX, c)
@@ -1498,7 +1502,7 @@ def _firmware_tick(B: np.ndarray, BI: np.ndarray, nv: int, nl: int, alive: np.nd
             B[_GFZ * LN + ln] = _f32(B[_GYZ * LN + ln])
     for ln in range(nl):  # setpointModeChanged: 2026.08 re-initialises
         if alive[ln]:
-            code = _mode_code(BI, ln)
+            code = _mode_code(BI, ln) if general else POSITION_MODE_CODE
             if code != BI[PREV_MODE * LN + ln]:
                 BI[PREV_MODE * LN + ln] = code
                 if new:
@@ -1510,14 +1514,22 @@ def _firmware_tick(B: np.ndarray, BI: np.ndarray, nv: int, nl: int, alive: np.nd
             if alive[ln] and B[THRUST * LN + ln] == 0.0:
                 _thrust_zero_idle(B, BI, ln, new)
         return
-    for ln in range(nl):
-        if alive[ln]:
-            B[YAW_SP * LN + ln] = _yaw_setpoint(B, BI, ln, c)
+    if general:
+        for ln in range(nl):
+            if alive[ln]:
+                B[YAW_SP * LN + ln] = _yaw_setpoint(B, BI, ln, c)
+    else:  # _yaw_setpoint in yaw modeAbs: capAngle, a no-op within ±180 (then the fix-up)
+        for ln in range(nv):
+            B[YAW_SP * LN + ln] = _f32(B[_SATY * LN + ln])
+        for ln in range(nl):
+            v = _f32(B[YAW_SP * LN + ln])
+            if not (v <= _F180 and v >= -_F180):
+                B[YAW_SP * LN + ln] = _cap_angle(v)
     # position and velocity PIDs on every 10th tick, whatever the modes
     if tick % POSITION_DIVIDER == 0:
         _lanes_position(B, nv, c)
     for ln in range(nl):  # manual overrides: z disabled → thrust; x or y → roll, pitch
-        if not alive[ln]:
+        if not (general and alive[ln]):
             continue
         if BI[(_MODE + 2) * LN + ln] == _DISABLE:
             B[THRUST * LN + ln] = _f32(B[_STH * LN + ln])
@@ -1547,7 +1559,7 @@ def _firmware_tick(B: np.ndarray, BI: np.ndarray, nv: int, nl: int, alive: np.nd
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _record(B: np.ndarray, BI: np.ndarray, T: np.ndarray, row: int, k: int,
-            position_tick: bool, mo: int, c: Constants) -> None:
+            position_tick: bool, c: Constants) -> None:
     """Lane 0's values of plant tick ``k`` into telemetry row ``row``: what the reference
     loop records, with the reference's operations for what it derives (rotor speed and
     thrust as ``MotorModel``'s read-outs, the estimate's angular rate, the 2026.08 velocity
@@ -1579,7 +1591,7 @@ def _record(B: np.ndarray, BI: np.ndarray, T: np.ndarray, row: int, k: int,
         T[row, T_ELX + i] = B[(_ELX + i) * LN + ln]
         T[row, T_EWX + i] = B[(WX + i) * LN + ln] + B[(_W0 + 9 + i) * LN + ln]
     for i in range(4):
-        T[row, T_M1 + i] = BI[(mo + i) * LN + ln]
+        T[row, T_M1 + i] = BI[(_M0 + i) * LN + ln]
     T[row, T_ATT_R] = B[ROLL_SP * LN + ln]
     T[row, T_ATT_P] = B[PITCH_SP * LN + ln]
     T[row, T_ATT_Y] = B[YAW_SP * LN + ln]
@@ -1661,7 +1673,6 @@ def _fly_lanes(
     allowed = np.ones(LN, dtype=np.bool_)
     n_alive = 0
     seq = c.seq
-    mo = _MF if seq else _M0                 # the PWM counts the plant gets
     for ln in range(LN):
         _park_lane(B, BI, ln)
     for ln in range(nl):
@@ -1728,7 +1739,8 @@ def _fly_lanes(
             _commander(B, BI, nl, alive, k, cols, wp, wdir, hold, t_start, t_reached, t_done,
                        entries, over, c)
         # ---- the plant tick's firmware ticks (sim/timing.py): FirmwareController.step
-        if not seq:  # the waypoint commander's setpoint: x, y, z, yaw modeAbs, or none yet
+        if not seq and (r == 0 or k == k_first):
+            # the waypoint commander's setpoint: none yet, then x, y, z, yaw modeAbs
             for ln in range(nl):
                 if not alive[ln]:
                     continue
@@ -1766,22 +1778,25 @@ def _fly_lanes(
                     if not alive[ln]:
                         continue
                     j = cols[ln]
-                    allowed[ln] = commander_tick(
+                    allowed[ln] = commander_tick(  # with the motors set at the last tick
                         CC[j], CCI[j], TPS[j], tick, B[_EPX * LN + ln], B[_EPY * LN + ln],
                         B[_EPZ * LN + ln], B[_VELX * LN + ln], B[_VELY * LN + ln],
                         B[_VELZ * LN + ln], B[_ATT_R * LN + ln], B[_ATT_P * LN + ln],
-                        B[_ATT_Y * LN + ln], BI[_MF * LN + ln], BI[(_MF + 1) * LN + ln],
-                        BI[(_MF + 2) * LN + ln], BI[(_MF + 3) * LN + ln], SPO[ln])
+                        B[_ATT_Y * LN + ln], BI[_M0 * LN + ln], BI[(_M0 + 1) * LN + ln],
+                        BI[(_M0 + 2) * LN + ln], BI[(_M0 + 3) * LN + ln], SPO[ln])
                     _load_setpoint(B, BI, ln, SPO[ln])
-            _firmware_tick(B, BI, nv, nl, alive, tick, c)
+                    for i in range(4):  # the controller's own last commands
+                        BI[(_M0 + i) * LN + ln] = BI[(_MC + i) * LN + ln]
+            _firmware_tick(B, BI, nv, nl, alive, tick, seq or not has_sp, c)
             if seq:  # motorsStop() unless the supervisor allows them
                 for ln in range(nl):
                     if alive[ln]:
                         for i in range(4):
-                            BI[(_MF + i) * LN + ln] = BI[(_M0 + i) * LN + ln] \
-                                if allowed[ln] else 0
+                            m = BI[(_M0 + i) * LN + ln]
+                            BI[(_MC + i) * LN + ln] = m
+                            BI[(_M0 + i) * LN + ln] = m if allowed[ln] else 0
         if record and alive[0]:
-            _record(B, BI, T, r, k, position_tick, mo, c)
+            _record(B, BI, T, r, k, position_tick, c)
             if seq and position_tick:
                 for i in range(N_SP):
                     TS[r, i] = SPO[0, i]
@@ -1820,7 +1835,7 @@ def _fly_lanes(
             alive[ln] = False
             n_alive -= 1
         # ---- the plant step, then the rest of a lane coming to rest; crashed?
-        _lanes_plant(B, BI, nv, mo, c)
+        _lanes_plant(B, BI, nv, c)
         for ln in range(nl):
             if not alive[ln]:
                 continue

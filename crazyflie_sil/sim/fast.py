@@ -294,7 +294,7 @@ def _run_sequence_kernel(cfg: RunConfig, plan: SequencePlan, log: TickLog | None
 
     dt = cfg.vehicle.dt
     wall0 = time.perf_counter()
-    last = [0]  # the last tick recorded
+    last_k = [0]  # the last tick recorded
 
     def interrupted(exc: KeyboardInterrupt, k: int) -> None:
         _interrupted(exc, RunResult(status=Status.INTERRUPTED.value, flight_time=None,
@@ -307,37 +307,49 @@ def _run_sequence_kernel(cfg: RunConfig, plan: SequencePlan, log: TickLog | None
     except KeyboardInterrupt as exc:  # while the kernel loads: nothing flown yet
         interrupted(exc, 0)
         raise
+    wall0 = time.perf_counter()  # the flight's loop, as for a waypoint plan
 
     def sink(T: np.ndarray, TS: np.ndarray, events: list[tuple[int, str]]) -> None:
         check()  # between two kernel calls: a safe point for a signal to stop the run
         if log is None or not len(T):
             return
         rec = telemetry_records(T)
-        ks = rec["k"].astype(np.int64)
-        cuts = set(np.flatnonzero(rec["position_tick"]).tolist())
-        if events:
-            cuts.add(0)  # the commands arrive in the block's first tick
         lo = 0
-        for i in sorted(cuts):
-            log.write_rows(rec[lo:i + 1])
-            lo = i + 1
-            k = int(ks[i])
-            if rec["position_tick"][i]:
-                log.setpoint(k, tuple(TS[i].tolist()))
-            if i == 0:
-                for _, text in events:
-                    log.event(k, text)
-        log.write_rows(rec[lo:])
-        last[0] = int(ks[-1])
+        while lo < len(rec):
+            # the reference loop: tick k's record (which may complete the block, written
+            # at once), then its controller/setpoint and events; so rows up to the one that
+            # completes the block, what was said of the ones before it, then that row
+            hi = min(len(rec), lo + log.free_rows)
+            last = hi - 1 if hi - lo == log.free_rows else hi
+            log.write_rows(rec[lo:last])
+            _said(rec, TS, events, lo, last)
+            if last < hi:
+                log.write_rows(rec[last:hi])
+                _said(rec, TS, events, last, hi)
+            lo = hi
+        last_k[0] = int(rec["k"][-1])
+
+    def _said(rec: np.ndarray, TS: np.ndarray, events: list[tuple[int, str]], lo: int,
+              hi: int) -> None:
+        """What the reference loop says after the records of rows ``lo … hi − 1``: their
+        position ticks' ``controller/setpoint``, and the ``events`` of the call's first row
+        (the commands were handed over in it)."""
+        assert log is not None
+        i = np.flatnonzero(rec["position_tick"][lo:hi]) + lo
+        if len(i):
+            log.setpoints(rec["k"][i].astype(np.int64), TS[i])
+        if events and lo == 0 < hi:
+            for k, text in events:
+                log.event(k, text)
 
     try:
         k = eng.fly_recorded_sequence(FLUSH_TICKS, sink)
     except KeyboardInterrupt as exc:  # Ctrl-C / SIGTERM between two kernel calls
-        interrupted(exc, last[0])
+        interrupted(exc, last_k[0])
         raise
     except BaseException:
         if log is not None:  # the bag is closed, whatever went wrong
-            log.close(last[0], {"status": "aborted"})
+            log.close(last_k[0], {"status": "aborted"})
         raise
     wall = time.perf_counter() - wall0
     iv = eng.IS[0]

@@ -216,7 +216,7 @@ class TickLog:
         self._status: list[tuple[int, bytes]] = []  # flight_status messages of the block
         self._events: list[tuple[int, bytes]] = []  # events messages of the block
         self._sp_t: list[int] = []  # controller/setpoint of the block: stamps, values
-        self._sp_v: list[tuple[float, ...]] = []
+        self._sp_v: list[tuple[float, ...] | np.ndarray] = []
         self._sp_layout = cdr_layout(STREAMS.setpoint, self.topics.base_frame)
         self._closed = False
         self.tick: Callable[..., None] = _make_packer(self)
@@ -258,6 +258,17 @@ class TickLog:
         (``sim.onboard.setpoint_record``), encoded with the block."""
         self._sp_t.append(k * self.dt_ns)
         self._sp_v.append(values)
+
+    def setpoints(self, ks: np.ndarray, values: np.ndarray) -> None:
+        """:meth:`setpoint` for position ticks ``ks`` at once (``values``: one row each)."""
+        self._sp_t.extend((np.asarray(ks, np.int64) * self.dt_ns).tolist())
+        self._sp_v.extend(np.asarray(values, np.float64))
+
+    @property
+    def free_rows(self) -> int:
+        """Records the block takes before it is written (the next :meth:`tick` or row of
+        :meth:`write_rows` that fills it writes it, before anything said of that tick)."""
+        return FLUSH_TICKS - self._n
 
     def event(self, k: int, text: str) -> None:
         """An ``events`` line of tick ``k`` (a sequence plan's: a command the drone handled),
