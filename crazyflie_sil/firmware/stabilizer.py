@@ -109,6 +109,7 @@ trajectories, the newest ``stabilizer.c``'s "setpoint zeroed while !canFly" (aft
 
 from __future__ import annotations
 
+import functools
 import inspect
 import math
 import numbers
@@ -371,6 +372,13 @@ _ENCODERS_WITH_PROTOCOL = {
 }
 
 
+@functools.cache
+def _signature(name: str) -> inspect.Signature:
+    """The signature of command method ``name`` (``self`` first): made once, bound per
+    command (streams send tens a second)."""
+    return inspect.signature(getattr(Stabilizer, name))
+
+
 class Stabilizer:
     """The firmware of one Crazyflie from the state estimate to the motors (module docstring).
 
@@ -600,12 +608,11 @@ class Stabilizer:
                              f"{', '.join(COMMAND_NAMES)})")
         if not isinstance(kwargs, Mapping):
             raise ValueError(f"kwargs: must be a mapping, got {type(kwargs).__name__}")
-        method = getattr(self, name)
         try:
-            inspect.signature(method).bind(**kwargs, now_ms=now_ms)
+            _signature(name).bind(self, **kwargs, now_ms=now_ms)
         except TypeError as exc:
             raise ValueError(f"kwargs: {name}: {exc}") from None
-        return bool(method(**kwargs, now_ms=now_ms))
+        return bool(getattr(self, name)(**kwargs, now_ms=now_ms))
 
     def _now(self, name: str, now_ms: object) -> int:
         if isinstance(now_ms, bool) or not isinstance(now_ms, numbers.Integral) \
