@@ -42,8 +42,12 @@ def _same(ref, fast) -> None:
     assert a == b
 
 
-@pytest.mark.parametrize("variant", VARIANTS)
-@pytest.mark.parametrize("name", SHIPPED)
+_INNER = {("hover_stream", "2026.08"), ("plan_a_hlc", "2021.06")}  # the inner loop's two
+
+
+@pytest.mark.parametrize("name, variant", [
+    pytest.param(n, v, marks=() if (n, v) in _INNER else pytest.mark.slow)
+    for n in SHIPPED for v in VARIANTS])
 def test_shipped_sequence_plans_fly_the_kernel_as_the_reference(tmp_path, name, variant):
     plan = load_plan(PLANS / f"{name}.yaml")
     assert isinstance(plan, SequencePlan)
@@ -57,7 +61,8 @@ def _plan(steps: list, gains: dict | None = None, timeout: float = 12.0) -> Sequ
                                     "sequence": steps})
 
 
-@pytest.mark.parametrize("variant", VARIANTS)
+@pytest.mark.parametrize("variant", [VARIANTS[0], pytest.param(VARIANTS[1],
+                                                               marks=pytest.mark.slow)])
 def test_a_hover_stream_with_a_gap_flies_the_kernel_as_the_reference(tmp_path, variant):
     # 1 s of hover setpoints, 3 s of silence (level-out at 500 ms, shutdown at 2 s), then
     # the stream again: on 2026.08 the supervisor has locked the motors by then
@@ -79,6 +84,7 @@ def test_a_crash_flies_the_kernel_as_the_reference(tmp_path):
     _same(ref, fast)
 
 
+@pytest.mark.slow
 def test_a_sequence_plan_at_1ms_flies_the_kernel_as_the_reference(tmp_path):
     plan = _plan([{"takeoff": {"height": 0.6, "duration": 1.0}},
                   {"go_to": {"position": [0.3, -0.2, 0.8], "yaw": 1.0, "duration": 1.5}},

@@ -14,12 +14,14 @@ Two engines fly it, with equal streams (tested with ``==``):
 ``"auto"`` takes the kernel, or says once why not and flies the reference.
 
 A :class:`~crazyflie_sil.flight.sequence.SequencePlan` (the ground station's commands) flies
-on the reference core only, in :func:`_run_sequence` (the kernel does not fly sequence plans
-yet; ``"auto"``/``"compiled"`` say so once and fly the reference). Its loop is the same plant
-→ sensors → firmware → plant order, with the whole firmware stabilizer
+both ways too. The reference loop, :func:`_run_sequence`, is the same plant → sensors →
+firmware → plant order, with the whole firmware stabilizer
 (:class:`~crazyflie_sil.sim.onboard.OnboardStabilizer`) instead of the waypoint commander and
 the controller, and a ground station that sends each command of
-``commands(plan, tick=0.01)`` between the firmware ticks when its time comes.
+``commands(plan, tick=0.01)`` between the firmware ticks when its time comes. The kernel,
+:func:`_run_sequence_kernel`, flies the ticks and hands each command to a reference
+stabilizer between two calls (``batch/compiled_sequence.py``); it records in the reference
+loop's order, so the bags are byte-identical.
 
 Sequence-plan time (the boot delay, when a command reaches the drone, when the flight
 ends) is :mod:`crazyflie_sil.sim.ground`'s, shared with the node graph.

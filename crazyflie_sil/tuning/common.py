@@ -37,15 +37,14 @@ def add_common_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-flights", type=int, default=MAX_FLIGHTS, metavar="N",
                    help=f"refuse to start more flights than this (default {MAX_FLIGHTS:,})")
     p.add_argument("--workers", type=int, default=None,
-                   help="threads flying the batch (a sequence plan's: processes; default: one "
-                   "per core)")
+                   help="threads flying the batch (processes for a sequence plan on the "
+                   "reference core; default: one per core)")
 
 
 def load_setup(args: argparse.Namespace
                ) -> tuple[RunConfig, FlightPlan | SequencePlan, dict[str, Any]]:
     """(base config, plan, overrides) exactly as ``cmd_fly`` builds them (a waypoint or a
-    sequence plan: the latter's flights fly the reference core, their cost is the tracking
-    RMS, ``tuning.objective``)."""
+    sequence plan: the latter's cost is the tracking RMS, ``tuning.objective``)."""
     overrides = parse_overrides(args.overrides)
     vehicle = {k: v for k, v in overrides.items() if k.startswith("vehicle.")}
     base = load_config(args.profile, args.firmware, 0, vehicle)

@@ -13,7 +13,8 @@ Output in ``--out DIR``:
 
 A sequence plan's cost is its tracking RMS (m) instead of its flight time (fixed by its
 steps), and sweep.csv has its ``tracking_rms_m`` and ``tracking_max_m``; its flights fly on
-the reference core, one process per core (the kernel does not fly sequence plans yet).
+the compiled kernel as a waypoint plan's do (the reference core, one process per core, where
+the kernel is not usable).
 
 * ``best_<i>/bag`` — the best few points re-flown with ``run_fast`` on the first seed and
   recorded (their summaries are checked against the batch's: they must be equal).
