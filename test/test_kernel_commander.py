@@ -2,7 +2,8 @@
 Stabilizer's commander, in lockstep, bit for bit.
 
 Two Stabilizers of one variant and parameters: A ticks its own commander (``Commander.tick``),
-B only handles commands, its per-tick path being :func:`commander_tick` on the arrays, with
+B only handles commands, its per-tick path being :func:`commander_tick` on the arrays (one
+flight, ``j`` = 0; its output row 0 of a one-row array), with
 :func:`store_state` before and :func:`load_state` after each command. Every tick compares the
 setpoint the controller gets (every field's bits, NaN-aware), whether the motors may run, the
 planner state, the priority, the supervisor and the high-level commander's last setpoint; at
@@ -103,8 +104,9 @@ class Lockstep:
         self.variant = variant
         self.a = Stabilizer(variant, params)
         self.b = Stabilizer(variant, params)
-        self.C, self.CI, self.TP = new_commander_state(self.b)
-        self.out = np.zeros(N_SP)
+        self.C, self.CI, self.TP = new_commander_state(self.b)   # flight j = 0
+        self.SPO = np.zeros((1, N_SP))
+        self.out = self.SPO[0]      # the output row commander_tick writes (ln = 0)
         self.seed = seed
         self.n = 0
         self.seen_planner: set[int] = set()
@@ -119,11 +121,11 @@ class Lockstep:
         """The command on A, and on B through the bridge (both at now_ms = the last tick)."""
         now = self.n
         a, b = self.a, self.b
-        store_state(self.C, self.CI, self.TP, b)
+        store_state(self.C, self.CI, self.TP, 0, b)
         self._compare_objects(name)
         ra = a.command(name, kwargs, now_ms=now)
         rb = b.command(name, kwargs, now_ms=now)
-        load_state(b, self.C, self.CI, self.TP)
+        load_state(b, self.C, self.CI, self.TP, 0)
         assert ra == rb, (self.n, name)
         ea, eb = a.drain_events(), b.drain_events()
         assert ea == eb, (self.n, name, ea, eb)
@@ -162,7 +164,8 @@ class Lockstep:
         sup_a = a_cmd.supervisor
         hl_a = self.a.high_level_commander
         planner_a = hl_a.planner
-        C, CI, TP, out = self.C, self.CI, self.TP, self.out
+        CC, CCI, TPS, SPO, out = self.C, self.CI, self.TP, self.SPO, self.out
+        C, CI = CC[0], CCI[0]   # flight 0's rows, for the comparisons
         last_sp = last_ref = last_hl = None
         last_hl_bytes = b""
         prev = OFF
@@ -170,9 +173,9 @@ class Lockstep:
             self.n = n
             pos, vel, att = estimates[n]
             sp, allowed = a_cmd.tick(n, n, StateEstimate(pos, vel, att), prev)
-            allowed2 = commander_tick(C, CI, TP, n, pos[0], pos[1], pos[2], vel[0], vel[1],
-                                      vel[2], att[0], att[1], att[2], prev[0], prev[1],
-                                      prev[2], prev[3], out)
+            allowed2 = commander_tick(CC, CCI, TPS, 0, n, pos[0], pos[1], pos[2], vel[0],
+                                      vel[1], vel[2], att[0], att[1], att[2], prev[0],
+                                      prev[1], prev[2], prev[3], SPO, 0)
             if sp is not last_sp:  # a new setpoint object: its fields
                 last_sp = sp
                 last_ref = _f64(setpoint_fields(sp).values()).tobytes()
@@ -199,7 +202,7 @@ class Lockstep:
             prev = motor_at[n]
             for name, kwargs in commands.get(n, ()):
                 self.command(name, kwargs)
-        store_state(C, CI, TP, self.b)
+        store_state(CC, CCI, TPS, 0, self.b)
         self._compare_objects("end")
 
     def _fail_setpoint(self, sp: object) -> None:
@@ -419,10 +422,41 @@ def test_state_round_trip(variant: str) -> None:
     ls.run(1200, c, [(100, FLY)])
     C, CI, TP = new_commander_state(ls.a)
     fresh = Stabilizer(variant)
-    store_state(C, CI, TP, fresh)
+    store_state(C, CI, TP, 0, fresh)
     assert setpoint_fields(fresh.commander.stored_setpoint) == setpoint_fields(
         ls.a.commander.stored_setpoint)
     assert fresh.commander._last_state == ls.a.commander._last_state
     assert fresh.high_level_commander.last_setpoint == ls.a.high_level_commander.last_setpoint
     assert fresh.high_level_commander.planner.state == ls.a.high_level_commander.planner.state
     assert fresh.tick == ls.a.tick or ls.a.tick is None
+
+
+def test_the_tick_is_one_function_without_reference_counting() -> None:
+    """commander_tick as the flight loop calls it, freshly compiled (a cached function has
+    no code to read): its helpers and the trajectory evaluation inlined (no call but libm's),
+    no reference counting of the arrays, no allocation, no fused multiply-add."""
+    import re
+
+    import numba
+
+    from crazyflie_sil.batch.kernel_commander import N_C, N_CI, TP_COLS, TP_ROWS
+
+    t = numba.types
+    d, i = t.float64, t.int64
+    sig = (numba.typeof(np.zeros((2, N_C))), numba.typeof(np.zeros((2, N_CI), np.int64)),
+           numba.typeof(np.zeros((2, TP_ROWS, TP_COLS))), i, i, d, d, d, d, d, d, d, d, d,
+           i, i, i, i, numba.typeof(np.zeros((2, N_SP))), i)
+    fresh = numba.njit(sig, cache=False, nogil=True, error_model="numpy")(
+        commander_tick.py_func)
+    llvm = fresh.inspect_llvm(fresh.signatures[0])
+    bodies = {re.match(r"[^@]*@([\w.$]+)\(", b).group(1): b   # type: ignore[union-attr]
+              for b in llvm.split("\ndefine ")[1:]}
+    names = [n for n in bodies if "commander_tick" in n
+             and not n.startswith(("_ZN7cpython", "cfunc."))]
+    assert len(names) == 1, list(bodies)
+    body = bodies[names[0]]
+    calls = set(re.findall(r"call [^@]*@([\w.$]+)\(", body))
+    assert all(c.startswith("llvm.") or c in {"sincos", "sin", "cos", "fmod"}
+               for c in calls), calls     # LLVM's intrinsics and libm's functions only
+    assert "NRT_" not in body
+    assert not re.search(r"fmuladd|llvm\.fma|\bcontract\b|\bfast\b", body)

@@ -1,6 +1,10 @@
 """The compiled kernel's trajectory evaluation (``crazyflie_sil/batch/kernel_traj.py``) gives the
 reference's bits (``crazyflie_sil/firmware/pptraj.py``): every member of every evaluation equal,
-NaN where the reference gives NaN, zeros of the same sign; the scalar angle helpers likewise."""
+NaN where the reference gives NaN, zeros of the same sign; the scalar angle helpers likewise.
+The kernel evaluates trajectories prepared once (``prepare_piecewise``: the stretched, shifted,
+reflected and differentiated coefficients, the rotation of ``shift_yaw``): every evaluation here
+goes through that preparation, and the prepared values themselves are compared with the
+reference's own copies of them."""
 
 from __future__ import annotations
 
@@ -118,26 +122,48 @@ def _times(rows: list[list[float]], t_begin: float, ts: float, n: int,
     return [float(f32(v)) for v in grid] + _boundaries(rows, tb, s) + special
 
 
+E = KT.N_TRAJ
+"""Where the tests' ``C`` rows hold the evaluation (the header at 0)."""
+
+
+def _prepared(rows: list[list[float]], traj: R.PiecewiseTraj, is_reversed: bool,
+              j: int = 0, flights: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """The kernel's arrays for flight ``j`` of ``flights``: ``TP`` (``flights``, pieces,
+    ``TP_COLS``) with the pieces as stored and ``C`` (``flights``, header + EV) with the
+    header's inputs (``traj``'s), everything else 7.0, then prepared."""
+    n = len(rows)
+    TP = np.full((flights, n, KT.TP_COLS), 7.0)
+    TP[j, :, :PIECE_FLOATS] = _tp(rows)
+    C = np.full((flights, E + N_EV), 7.0)
+    C[j, KT.TRAJ_T_BEGIN] = traj.t_begin
+    C[j, KT.TRAJ_TIMESCALE] = traj.timescale
+    C[j, KT.TRAJ_SHIFT:KT.TRAJ_SHIFT + 3] = traj.shift
+    C[j, KT.TRAJ_SHIFT_YAW] = traj.shift_yaw
+    KT.prepare_piecewise(TP, C, j, n, is_reversed, 0)
+    return TP, C
+
+
 def _check_traj(rows: list[list[float]], t_begin: float, ts: float,
                 shift: tuple[float, float, float, float], times: list[float]) -> int:
-    tp = _tp(rows)
     n = len(rows)
     traj = _ref_traj(rows, t_begin, ts, shift)
-    a = [float(v) for v in (traj.t_begin, traj.timescale, *traj.shift, traj.shift_yaw)]
-    tb, s, sx, sy, sz, syaw = a
-    EV = np.zeros(N_EV)
+    TPf, Cf = _prepared(rows, traj, False)
+    TPr, Cr = _prepared(rows, traj, True)
     for t in times:
         t32 = f32(t)
-        EV[:] = 7.0  # everything written
-        KT.piecewise_eval(tp, n, tb, s, sx, sy, sz, syaw, float(t32), EV)
-        _assert_same_eval(EV, R.piecewise_eval(traj, t32), f"forward t={t} {ts} {shift}")
-        EV[:] = 7.0
-        KT.piecewise_eval_reversed(tp, n, tb, s, sx, sy, sz, float(t32), EV)
-        _assert_same_eval(EV, R.piecewise_eval_reversed(traj, t32),
+        Cf[0, E:] = 7.0  # everything written
+        KT.piecewise_eval(TPf, Cf, 0, n, 0, E, float(t32))
+        _assert_same_eval(Cf[0, E:], R.piecewise_eval(traj, t32), f"forward t={t} {ts} {shift}")
+        Cr[0, E:] = 7.0
+        KT.piecewise_eval_reversed(TPr, Cr, 0, n, 0, E, float(t32))
+        _assert_same_eval(Cr[0, E:], R.piecewise_eval_reversed(traj, t32),
                           f"reversed t={t} {ts} {shift}")
-        assert KT.piecewise_is_finished(tp, n, tb, s, float(t32)) is \
+        assert KT.piecewise_is_finished(Cf, 0, 0, float(t32)) is \
             R.piecewise_is_finished(traj, t32)
-    assert _same(KT.piecewise_duration(tp, n, s), R.piecewise_duration(traj))
+        assert KT.piecewise_is_finished(Cr, 0, 0, float(t32)) is \
+            R.piecewise_is_finished(traj, t32)
+    assert _same(KT.piecewise_duration(Cf, 0, 0), R.piecewise_duration(traj))
+    assert _same(KT.piecewise_duration(Cr, 0, 0), R.piecewise_duration(traj))
     return len(times)
 
 
@@ -227,26 +253,136 @@ def test_sparse_pieces_signed_zeros_equal_the_reference() -> None:
         _check_traj(rows, 0.0, ts, shift, [0.0, -0.0, 0.5, -0.5, 1.0, 2.0])
 
 
+# ---------------------------------------------------------------- the prepared values
+
+def _ref_copy(traj: R.PiecewiseTraj, row: int, is_reversed: bool) -> R.Poly4d:
+    """The piece as the reference's evaluation makes its copy, with pptraj's own functions:
+    forward stretched (unless the timescale is 1); reversed shifted, stretched, reflected."""
+    tmp = traj.pieces[row].copy()
+    if is_reversed:
+        R.poly4d_shift(tmp, traj.shift[0], traj.shift[1], traj.shift[2], f32(0.0))
+        R.poly4d_stretchtime(tmp, traj.timescale)
+        for i in range(4):
+            R.polyreflect(tmp.p[i])
+    elif traj.timescale != f32(1.0):
+        R.poly4d_stretchtime(tmp, traj.timescale)
+    return tmp
+
+
+def _assert_prepared(TP: np.ndarray, C: np.ndarray, j: int, traj: R.PiecewiseTraj,
+                     is_reversed: bool) -> None:
+    """Flight ``j``'s prepared row values == the reference's: every coefficient of every
+    derivative ``poly4d_eval`` takes (the left-out top ones are the reference's +0), each
+    piece's ``duration·timescale``, the duration, the angle and the rotator."""
+    where = (is_reversed, float(traj.timescale), traj.shift, float(traj.shift_yaw))
+    for row in range(traj.n_pieces):
+        tmp = _ref_copy(traj, row, is_reversed)
+        assert _same(TP[j, row, KT.PIECE_SDUR],
+                     traj.pieces[row].duration * traj.timescale), (row, where)
+        blocks = ((KT.PREP_X, 4), (KT.PREP_Y, 4), (KT.PREP_Z, 4), (KT.PREP_YAW, 2))
+        for axis, (base, orders) in enumerate(blocks):
+            p = list(tmp.p[axis])
+            offsets = (KT.PREP_POS, KT.PREP_VEL, KT.PREP_ACC, KT.PREP_JERK)
+            for order in range(orders):
+                kept = 8 - order
+                for k in range(8):
+                    if k < kept:
+                        got = TP[j, row, base + offsets[order] + k]
+                        assert _same(got, p[k]), (row, axis, order, k, where)
+                    else:
+                        assert _same(0.0, p[k]), (row, axis, order, k, where)  # +0
+                R.polyder(p)
+    assert _same(C[j, KT.TRAJ_DURATION], R.piecewise_duration(traj)), where
+    angle = R.normalize_radians(traj.shift_yaw)
+    assert _same(C[j, KT.TRAJ_ANGLE], angle), where
+    rot = R._mrotz(angle)
+    for k in range(9):
+        assert _same(C[j, KT.TRAJ_ROT + k], rot[k // 3][k % 3]), (k, where)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_prepared_values_equal_the_reference(seed: int) -> None:
+    """Random pieces, timescales 1 and others, both directions, shifts and shift_yaw beyond
+    ±π: the prepared values are the reference's own; the other flights' rows (and the
+    unused columns) are not touched."""
+    rng = np.random.default_rng(500 + seed)
+    rows = _random_rows(rng, int(rng.integers(1, 32)))
+    for ts in (1.0, *TIMESCALES[1:], float(rng.uniform(0.2, 4.0))):
+        for shift in (*SHIFTS, (*rng.normal(0.0, 2.0, 3), float(rng.uniform(-20.0, 20.0)))):
+            traj = _ref_traj(rows, 3.0, ts, shift)
+            for is_reversed in (False, True):
+                TP, C = _prepared(rows, traj, is_reversed, j=1, flights=3)
+                _assert_prepared(TP, C, 1, traj, is_reversed)
+                assert (TP[(0, 2), :, :] == 7.0).all() and (C[(0, 2), :] == 7.0).all()
+                assert (TP[1, :, KT.PREP_YAW + 15:] == 7.0).all()
+                assert (C[1, E:] == 7.0).all()
+
+
+def test_preparing_again_gives_the_same() -> None:
+    """Prepared reversed over a forward preparation (and back), or after the inputs
+    changed: the values of a fresh preparation (it reads only the stored pieces and the
+    header's inputs)."""
+    rng = np.random.default_rng(77)
+    rows = _random_rows(rng, 5)
+    a = _ref_traj(rows, 1.0, 1.7, SHIFTS[1])
+    b = _ref_traj(rows, 2.0, 0.6, SHIFTS[3])
+    TP, C = _prepared(rows, a, False)
+    for traj, is_reversed in ((a, True), (b, False), (a, False), (b, True)):
+        C[0, KT.TRAJ_T_BEGIN] = traj.t_begin
+        C[0, KT.TRAJ_TIMESCALE] = traj.timescale
+        C[0, KT.TRAJ_SHIFT:KT.TRAJ_SHIFT + 3] = traj.shift
+        C[0, KT.TRAJ_SHIFT_YAW] = traj.shift_yaw
+        KT.prepare_piecewise(TP, C, 0, len(rows), is_reversed, 0)
+        TP2, C2 = _prepared(rows, traj, is_reversed)
+        assert TP.tobytes() == TP2.tobytes() and C[0, :E].tobytes() == C2[0, :E].tobytes()
+        _assert_prepared(TP, C, 0, traj, is_reversed)
+
+
+def test_many_pieces_at_many_times_equal_the_reference() -> None:
+    """31 pieces (an uploaded trajectory's most), timescales 1, < 1 and > 1, shift_yaw: both
+    directions at 300 times each, through every piece and its end hold."""
+    rng = np.random.default_rng(31)
+    rows = _random_rows(rng, 31)
+    for ts, shift in ((1.0, SHIFTS[2]), (0.37, SHIFTS[3]), (2.9, SHIFTS[4])):
+        _check_traj(rows, 7.5, ts, shift, _times(rows, 7.5, ts, 300, rng))
+
+
+def test_end_holds_use_the_stored_pieces() -> None:
+    """Past the end the reference evaluates the pieces as stored, not as prepared (forward:
+    the last at its duration, unstretched; reversed: the first at 0, plus the shift): at
+    timescales far from 1, where the two differ."""
+    rng = np.random.default_rng(12)
+    rows = _random_rows(rng, 3)
+    for ts in (0.5, 2.5):
+        for shift in SHIFTS[1:]:
+            traj = _ref_traj(rows, 0.0, ts, shift)
+            end = float(R.piecewise_duration(traj))
+            times = [float(np.nextafter(f32(end), f32(np.inf))), end + 1.0, end + 100.0,
+                     math.inf, -math.inf, math.nan]
+            _check_traj(rows, 0.0, ts, shift, times)
+
+
 def test_invalid_is_all_nan() -> None:
-    EV = np.zeros(N_EV)
-    KT.traj_eval_invalid(EV)
-    _assert_same_eval(EV, R.traj_eval_invalid(), "invalid")
-    assert np.isnan(EV).all()
+    C = np.zeros((2, 3 + N_EV))
+    KT.traj_eval_invalid(C, 1, 3)
+    _assert_same_eval(C[1, 3:], R.traj_eval_invalid(), "invalid")
+    assert np.isnan(C[1, 3:]).all()
+    assert not C[0].any() and not C[1, :3].any()
 
 
 def test_duration_and_finished_over_many_pieces() -> None:
     rng = np.random.default_rng(11)
     rows = _random_rows(rng, 40)
-    tp = _tp(rows)
     for n in (1, 2, 7, 40):
         for ts in (*TIMESCALES, 0.1, 3.3):
             traj = _ref_traj(rows[:n], 0.5, ts, SHIFTS[0])
-            d = KT.piecewise_duration(tp, n, float(traj.timescale))
+            _, C = _prepared(rows[:n], traj, bool(n % 2))
+            d = KT.piecewise_duration(C, 0, 0)
             assert _same(d, R.piecewise_duration(traj))
             end = f32(0.5) + f32(d)
             for t in (end, np.nextafter(end, f32(0.0)), np.nextafter(end, f32(np.inf)),
                       f32(0.5), f32(-1.0), f32(math.nan), f32(math.inf)):
-                got = KT.piecewise_is_finished(tp, n, 0.5, float(traj.timescale), float(t))
+                got = KT.piecewise_is_finished(C, 0, 0, float(t))
                 assert got is R.piecewise_is_finished(traj, f32(t)), (n, ts, t)
 
 
@@ -309,14 +445,15 @@ def test_hot_functions_are_float32_without_fma_or_allocation() -> None:
     import numba
 
     t = numba.types
-    tp, ev = numba.typeof(np.zeros((3, PIECE_FLOATS))), numba.typeof(np.zeros(N_EV))
-    d, i, f = t.float64, t.int64, t.float32
-    poly = t.UniTuple(f, 8)
+    tp = numba.typeof(np.zeros((2, 3, KT.TP_COLS)))
+    c = numba.typeof(np.zeros((2, E + N_EV)))
+    d, i, f, b = t.float64, t.int64, t.float32, t.boolean
     sigs = {
-        "piecewise_eval": (tp, i, d, d, d, d, d, d, d, ev),
-        "piecewise_eval_reversed": (tp, i, d, d, d, d, d, d, ev),
-        "_poly4d_eval": (poly, poly, poly, poly, f, ev),
-        "_traj_eval_transform": (ev, f, f, f, f),
+        "piecewise_eval": (tp, c, i, i, i, i, d),
+        "piecewise_eval_reversed": (tp, c, i, i, i, i, d),
+        "_poly4d_eval": (tp, i, i, f, c, i),
+        "_traj_eval_transform": (c, i, i, i),
+        "prepare_piecewise": (tp, c, i, i, b, i),
     }
     for name, sig in sigs.items():
         fresh = numba.njit(sig, cache=False, nogil=True, error_model="numpy")(

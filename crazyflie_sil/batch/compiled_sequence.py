@@ -34,8 +34,8 @@ from crazyflie_sil.sim.timing import timing
 
 from . import kernel as K
 from .compiled import CompiledEngine
-from .kernel_commander import N_C, N_CI, TP_ROWS, load_state, new_commander_state, store_state
-from .kernel_layout import N_SP, PIECE_FLOATS
+from .kernel_commander import N_C, N_CI, TP_COLS, TP_ROWS, load_state, store_state
+from .kernel_layout import N_SP
 from .summaries import crash_reason, summary_metrics
 
 __all__ = ["SequenceEngine", "SequenceSink"]
@@ -59,14 +59,14 @@ class SequenceEngine(CompiledEngine):
         self.fw_n = timing(cfg.vehicle.dt).firmware_per_plant
         self.CC = np.zeros((n, N_C))
         self.CCI = np.zeros((n, N_CI), dtype=np.int64)
-        self.TPS = np.zeros((n, TP_ROWS, PIECE_FLOATS))
+        self.TPS = np.zeros((n, TP_ROWS, TP_COLS))
         self.stabilizers: list[Stabilizer] = []
         self.uplinks: list[Uplink] = []
         for j in range(n):
             params_j = dict(cfg.firmware_params)
             params_j.update(self.overrides[j])
             stab = Stabilizer(cfg.firmware_variant, params_j, cfg.gyro_lpf_hz)
-            self.CC[j], self.CCI[j], self.TPS[j] = new_commander_state(stab)
+            load_state(stab, self.CC, self.CCI, self.TPS, j)
             self.stabilizers.append(stab)
             self.uplinks.append(Uplink(stab))
         self.commands: dict[int, list[Sent]] = {}
@@ -90,10 +90,10 @@ class SequenceEngine(CompiledEngine):
         """The commands due before plant tick ``k`` into flight ``j``'s stabilizer; its
         ``events`` lines."""
         stab, uplink = self.stabilizers[j], self.uplinks[j]
-        store_state(self.CC[j], self.CCI[j], self.TPS[j], stab)
+        store_state(self.CC, self.CCI, self.TPS, j, stab)
         uplink.receive(self.commands[k])
         uplink(k * self.fw_n)
-        load_state(stab, self.CC[j], self.CCI[j], self.TPS[j])
+        load_state(stab, self.CC, self.CCI, self.TPS, j)
         return [(k, text) for text in uplink.drain()]
 
     def _calls(self, cols: np.ndarray, fly: Callable[[np.ndarray, int, int], None]) -> None:

@@ -1779,11 +1779,11 @@ def _fly_lanes(
                         continue
                     j = cols[ln]
                     allowed[ln] = commander_tick(  # with the motors set at the last tick
-                        CC[j], CCI[j], TPS[j], tick, B[_EPX * LN + ln], B[_EPY * LN + ln],
+                        CC, CCI, TPS, j, tick, B[_EPX * LN + ln], B[_EPY * LN + ln],
                         B[_EPZ * LN + ln], B[_VELX * LN + ln], B[_VELY * LN + ln],
                         B[_VELZ * LN + ln], B[_ATT_R * LN + ln], B[_ATT_P * LN + ln],
                         B[_ATT_Y * LN + ln], BI[_M0 * LN + ln], BI[(_M0 + 1) * LN + ln],
-                        BI[(_M0 + 2) * LN + ln], BI[(_M0 + 3) * LN + ln], SPO[ln])
+                        BI[(_M0 + 2) * LN + ln], BI[(_M0 + 3) * LN + ln], SPO, ln)
                     _load_setpoint(B, BI, ln, SPO[ln])
                     for i in range(4):  # the controller's own last commands
                         BI[(_M0 + i) * LN + ln] = BI[(_MC + i) * LN + ln]
