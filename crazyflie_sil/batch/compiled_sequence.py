@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -160,35 +161,76 @@ class SequenceEngine(CompiledEngine):
                    tracking_max=round(math.sqrt(max2), 6) if n else None, tracked_ticks=n)
         return out
 
-    def fly_recorded_sequence(self, ticks_per_call: int, sink: SequenceSink) -> int:
+    def fly_recorded_sequence(self, ticks_per_call: int, sink: SequenceSink,
+                              record: bool = True) -> int:
         """Fly flight 0 alone to its end, at most ``ticks_per_call`` ticks per kernel call and
-        never past a tick where a command is due, handing each call's rows to ``sink``;
-        return the last plant tick (the loop's end)."""
+        never past a tick where a command is due, handing each call's rows to ``sink`` (none
+        without ``record``: the kernel then records nothing, ``sink`` is still called between
+        calls); return the last plant tick (the loop's end).
+
+        Recorded, as for a waypoint plan (:meth:`~.compiled.CompiledEngine.fly_recorded`), the
+        kernel releases the GIL and flies the next call in a second thread while ``sink``
+        records this one (two buffers); the commands due before the next call are handed over
+        first, once this call has ended."""
         self._setup_block(0, 1)
         cols = np.zeros(1, dtype=np.int64)
-        T = np.zeros((ticks_per_call, K.N_TEL))
-        TS = np.zeros((ticks_per_call, N_SP + 2))
+        rows = ticks_per_call if record else 0
+        bufs = [(np.zeros((rows, K.N_TEL)), np.zeros((rows, N_SP + 2))) for _ in range(2)]
         kernel_noise = self.noise == "kernel"
-        white = np.zeros((1, 1 if kernel_noise else ticks_per_call, 12))
+        whites = [np.zeros((1, 1 if kernel_noise else ticks_per_call, 12)) for _ in range(2)]
         rng = np.random.Generator(np.random.PCG64(self.seeds[0]))
         args = self._kernel_args()
         iv = self.IS[0]
         due = sorted(self.commands)
-        i = 0
-        k0 = 0
-        while True:
+        nxt = [0]  # the index in ``due`` of the next command tick
+
+        def prepare(k0: int) -> tuple[int, list[tuple[int, str]]]:
+            """The commands due at ``k0`` handed over; the next call's tick count."""
             events: list[tuple[int, str]] = []
-            if i < len(due) and due[i] == k0:
+            if nxt[0] < len(due) and due[nxt[0]] == k0:
                 events = self._hand_over(0, k0)
-                i += 1
-            nt = ticks_per_call if i >= len(due) else min(ticks_per_call, due[i] - k0)
-            if not kernel_noise:
-                rng.standard_normal(out=white[0, :nt])
-            K.fly_chunk(cols, k0, nt, white, self.P, *args, T[:nt], self.CC, self.CCI,
+                nxt[0] += 1
+            if nxt[0] >= len(due):
+                return ticks_per_call, events
+            return min(ticks_per_call, due[nxt[0]] - k0), events
+
+        def call(k0: int, nt: int, b: int) -> tuple[np.ndarray, np.ndarray, bool]:
+            T, TS = bufs[b]
+            K.fly_chunk(cols, k0, nt, whites[b], self.P, *args, T[:nt], self.CC, self.CCI,
                         self.TPS, TS[:nt])
             if iv[K.DONE]:
                 last = int(iv[K.K_LOOP]) - (1 if iv[K.STATUS] == K.CRASHED else 0)
-                sink(T[:last - k0 + 1], TS[:last - k0 + 1], events)
-                return int(iv[K.K_LOOP])
-            sink(T[:nt], TS[:nt], events)
-            k0 += nt
+                return T[:last - k0 + 1], TS[:last - k0 + 1], True
+            return T[:nt], TS[:nt], False
+
+        def submit(ex: ThreadPoolExecutor, k0: int, nt: int, b: int) -> Future:
+            if not kernel_noise:
+                rng.standard_normal(out=whites[b][0, :nt])
+            return ex.submit(call, k0, nt, b)
+
+        if not record:  # nothing to overlap with: one thread
+            k0 = 0
+            while True:
+                nt, events = prepare(k0)
+                if not kernel_noise:
+                    rng.standard_normal(out=whites[0][0, :nt])
+                T, TS, done = call(k0, nt, 0)
+                sink(T, TS, events)
+                if done:
+                    return int(iv[K.K_LOOP])
+                k0 += nt
+        with ThreadPoolExecutor(1) as ex:
+            k0, b = 0, 0
+            nt, events = prepare(k0)
+            future = submit(ex, k0, nt, b)
+            while True:
+                T, TS, done = future.result()
+                said = events
+                if not done:
+                    k0 += nt
+                    b = 1 - b
+                    nt, events = prepare(k0)
+                    future = submit(ex, k0, nt, b)
+                sink(T, TS, said)
+                if done:
+                    return int(iv[K.K_LOOP])

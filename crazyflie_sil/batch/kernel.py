@@ -746,7 +746,7 @@ def _cap_angle(angle: np.float32) -> np.float32:
     return result
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _yaw_setpoint(B: np.ndarray, BI: np.ndarray, ln: int, c: Constants) -> np.float32:
     """``FirmwareController._yaw_setpoint``: attitudeDesired.yaw of this attitude tick from
     lane ``ln``'s setpoint (``BI[_NOSP]``: a waypoint plan's "no setpoint", which holds the
@@ -1460,20 +1460,21 @@ def _commander(B: np.ndarray, BI: np.ndarray, nl: int, alive: np.ndarray, k: int
 
 
 # ================================================================ one firmware tick (lanes)
-@njit(cache=True, nogil=True, error_model="numpy")
-def _load_setpoint(B: np.ndarray, BI: np.ndarray, ln: int, sp: np.ndarray) -> None:
-    """A ``setpoint_t`` row (:mod:`.kernel_layout`) into lane ``ln``'s setpoint slots."""
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _load_setpoint(B: np.ndarray, BI: np.ndarray, ln: int, SPO: np.ndarray) -> None:
+    """Lane ``ln``'s ``setpoint_t`` row ``SPO[ln]`` (:mod:`.kernel_layout`) into its setpoint
+    slots (indexed, not sliced: no view per tick)."""
     for i in range(3):
-        B[(_SPX + i) * LN + ln] = sp[SP_POS + i]
-        B[(_SVX + i) * LN + ln] = sp[SP_VEL + i]
-        B[(_SATR + i) * LN + ln] = sp[SP_ATT + i]
-        B[(_SRTR + i) * LN + ln] = sp[SP_RATE + i]
+        B[(_SPX + i) * LN + ln] = SPO[ln, SP_POS + i]
+        B[(_SVX + i) * LN + ln] = SPO[ln, SP_VEL + i]
+        B[(_SATR + i) * LN + ln] = SPO[ln, SP_ATT + i]
+        B[(_SRTR + i) * LN + ln] = SPO[ln, SP_RATE + i]
     for i in range(4):
-        B[(_SQX + i) * LN + ln] = sp[SP_QUAT + i]
-    B[_STH * LN + ln] = sp[SP_THRUST]
-    B[_VBODY * LN + ln] = sp[SP_VBODY]
+        B[(_SQX + i) * LN + ln] = SPO[ln, SP_QUAT + i]
+    B[_STH * LN + ln] = SPO[ln, SP_THRUST]
+    B[_VBODY * LN + ln] = SPO[ln, SP_VBODY]
     for i in range(7):
-        BI[(_MODE + i) * LN + ln] = np.int64(sp[SP_MODE + i])
+        BI[(_MODE + i) * LN + ln] = np.int64(SPO[ln, SP_MODE + i])
     B[_ABX * LN + ln] = 1.0 if BI[_MODE * LN + ln] == _ABS else 0.0
     B[_ABY * LN + ln] = 1.0 if BI[(_MODE + 1) * LN + ln] == _ABS else 0.0
     B[_ABZ * LN + ln] = 1.0 if BI[(_MODE + 2) * LN + ln] == _ABS else 0.0
@@ -1784,7 +1785,7 @@ def _fly_lanes(
                         B[_VELZ * LN + ln], B[_ATT_R * LN + ln], B[_ATT_P * LN + ln],
                         B[_ATT_Y * LN + ln], BI[_M0 * LN + ln], BI[(_M0 + 1) * LN + ln],
                         BI[(_M0 + 2) * LN + ln], BI[(_M0 + 3) * LN + ln], SPO, ln)
-                    _load_setpoint(B, BI, ln, SPO[ln])
+                    _load_setpoint(B, BI, ln, SPO)
                     for i in range(4):  # the controller's own last commands
                         BI[(_M0 + i) * LN + ln] = BI[(_MC + i) * LN + ln]
             _firmware_tick(B, BI, nv, nl, alive, tick, seq or not has_sp, c)

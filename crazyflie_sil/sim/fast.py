@@ -345,7 +345,7 @@ def _run_sequence_kernel(cfg: RunConfig, plan: SequencePlan, log: TickLog | None
                 log.event(k, text)
 
     try:
-        k = eng.fly_recorded_sequence(FLUSH_TICKS, sink)
+        k = eng.fly_recorded_sequence(FLUSH_TICKS, sink, record=log is not None)
     except KeyboardInterrupt as exc:  # Ctrl-C / SIGTERM between two kernel calls
         interrupted(exc, last_k[0])
         raise
