@@ -950,7 +950,7 @@ def _mix(thrust: np.float32, roll: int, pitch: int, yaw: int) -> tuple[int, int,
             _to_int32(thrust + r - p + y), _to_int32(thrust + r + p - y))
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _lanes_attitude(B: np.ndarray, nv: int, c: Constants) -> None:
     """The three attitude PIDs for every lane → the rate setpoint ``_RR``, ``_PR``, ``_YR``."""
     new = c.new
@@ -1490,7 +1490,8 @@ def _firmware_tick(B: np.ndarray, BI: np.ndarray, nv: int, nl: int, alive: np.nd
     alone (odd ticks) or the yaw setpoint, the position stage every 10th tick, the manual
     overrides of disabled axes, the attitude PIDs, rate mode, the rate PIDs and mixing.
     ``general`` False: every lane has a waypoint plan's setpoint (x, y, z and yaw modeAbs,
-    nothing else), so the branches of the other modes are known not to be taken."""
+    nothing else, its yaw already capAngle'd), so the branches of the other modes are known
+    not to be taken."""
     new = c.new
     if c.gyro_on:
         _lanes_gyro_lpf(B, nv, GX1, _GYX, _GFX, c)
@@ -1519,24 +1520,21 @@ def _firmware_tick(B: np.ndarray, BI: np.ndarray, nv: int, nl: int, alive: np.nd
         for ln in range(nl):
             if alive[ln]:
                 B[YAW_SP * LN + ln] = _yaw_setpoint(B, BI, ln, c)
-    else:  # _yaw_setpoint in yaw modeAbs: capAngle, a no-op within ±180 (then the fix-up)
+    else:  # _yaw_setpoint in yaw modeAbs of the plan's yaw, already capAngle'd (compiled.py)
         for ln in range(nv):
             B[YAW_SP * LN + ln] = _f32(B[_SATY * LN + ln])
-        for ln in range(nl):
-            v = _f32(B[YAW_SP * LN + ln])
-            if not (v <= _F180 and v >= -_F180):
-                B[YAW_SP * LN + ln] = _cap_angle(v)
     # position and velocity PIDs on every 10th tick, whatever the modes
     if tick % POSITION_DIVIDER == 0:
         _lanes_position(B, nv, c)
-    for ln in range(nl):  # manual overrides: z disabled → thrust; x or y → roll, pitch
-        if not (general and alive[ln]):
-            continue
-        if BI[(_MODE + 2) * LN + ln] == _DISABLE:
-            B[THRUST * LN + ln] = _f32(B[_STH * LN + ln])
-        if BI[_MODE * LN + ln] == _DISABLE or BI[(_MODE + 1) * LN + ln] == _DISABLE:
-            B[ROLL_SP * LN + ln] = _f32(B[_SATR * LN + ln])
-            B[PITCH_SP * LN + ln] = _f32(B[_SATP * LN + ln])
+    if general:  # manual overrides: z disabled → thrust; x or y → roll, pitch
+        for ln in range(nl):
+            if not alive[ln]:
+                continue
+            if BI[(_MODE + 2) * LN + ln] == _DISABLE:
+                B[THRUST * LN + ln] = _f32(B[_STH * LN + ln])
+            if BI[_MODE * LN + ln] == _DISABLE or BI[(_MODE + 1) * LN + ln] == _DISABLE:
+                B[ROLL_SP * LN + ln] = _f32(B[_SATR * LN + ln])
+                B[PITCH_SP * LN + ln] = _f32(B[_SATP * LN + ln])
     _lanes_attitude(B, nv, c)
     if c.seq:  # rate mode for roll/pitch: the commanded rate replaces the attitude PID's
         for ln in range(nl):
@@ -1674,7 +1672,7 @@ def _fly_lanes(
     allowed = np.ones(LN, dtype=np.bool_)
     n_alive = 0
     seq = c.seq
-    for ln in range(LN):
+    for ln in range(min(LN, (nl + 3) // 4 * 4)):  # the lanes the vector stages can reach
         _park_lane(B, BI, ln)
     for ln in range(nl):
         j = cols[ln]
