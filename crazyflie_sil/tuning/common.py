@@ -87,18 +87,29 @@ DRONE_S_PER_S_PER_CORE = 4500.0
 9,000-10,000 drone-s/s on 2 cores): for the estimate printed before a sweep or tune."""
 
 
-SEQUENCE_DRONE_S_PER_S_PER_CORE = 4.0
+SEQUENCE_DRONE_S_PER_S_PER_CORE = 400.0
+"""A sequence plan's flights on the kernel, per core, rounded down from a streaming plan's
+(its commands are handled in Python: ``hover_stream`` at N = 64, ~980 drone-s/s on 2 cores;
+``plan_a_hlc`` ~4,800)."""
+SEQUENCE_REFERENCE_DRONE_S_PER_S_PER_CORE = 4.0
 """A sequence plan's flights on the reference core, one process per core: about 4-5
 simulated s per wall s and core here."""
 
 
 def estimate_text(n_flights: int, max_sim_s: float, sequence: bool = False) -> str:
     """"up to about 3 min" for ``n_flights`` of at most ``max_sim_s`` simulated seconds
-    (``sequence``: a sequence plan's, flown on the reference core)."""
+    (``sequence``: a sequence plan's, on the kernel if it is usable, else the reference)."""
+    from crazyflie_sil.batch import compiled_available
     from crazyflie_sil.batch.compiled import usable_cores
 
     cores = usable_cores()
-    rate = (SEQUENCE_DRONE_S_PER_S_PER_CORE if sequence else DRONE_S_PER_S_PER_CORE) * cores
+    if not sequence:
+        per_core = DRONE_S_PER_S_PER_CORE
+    elif compiled_available()[0]:
+        per_core = SEQUENCE_DRONE_S_PER_S_PER_CORE
+    else:
+        per_core = SEQUENCE_REFERENCE_DRONE_S_PER_S_PER_CORE
+    rate = per_core * cores
     wall = n_flights * max_sim_s / rate
     if wall < 120:
         when = f"{wall:.0f} s"
