@@ -68,7 +68,8 @@ def test_takeoff_and_land_follow_the_rest_to_rest_profile_in_both(z0, z1, T):
     assert max(abs(v) for v in speeds) == pytest.approx(2.1875 * abs(d) / T, rel=1e-4)
     start, _ = _both(traj, 5.0)
     end, _ = _both(traj, 5.0 + T)
-    assert np.allclose(start[3:], 0.0, atol=1e-6) and np.allclose(end[3:], 0.0, atol=1e-5)
+    scale = 10.0 * abs(d) / T / T  # ~ the peak acceleration; float32 cancels at the end
+    assert np.allclose(start[3:], 0.0, atol=1e-6) and np.allclose(end[3:], 0.0, atol=1e-4 * scale)
 
 
 def test_go_to_from_a_moving_plan_is_continuous_in_both():
