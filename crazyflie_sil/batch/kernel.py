@@ -7,6 +7,16 @@ function calls cost far more than its arithmetic; compiled, a flight-tick costs 
 arithmetic, its nine C-library calls and its 12 normals cost. :mod:`.compiled` drives this
 module (threads, the recorded flight, summaries).
 
+**Sequence plans** (``c.seq``): instead of the waypoint commander, before each firmware tick
+every lane's stabilizer setpoint path (:func:`.kernel_commander.commander_tick`: commander,
+supervisor, high-level commander) gives the setpoint, whose every field and mode the
+controller stages handle as ``FirmwareController._controller_pid`` does (per-axis modeAbs,
+the setpoint's velocity, body-frame velocity, manual thrust and roll/pitch, rate mode, yaw
+rate and quaternion yaw, ``pid_attitude.yawMaxDelta``), and the supervisor may stop the
+motors. Commands are handed to reference stabilizers between calls
+(:mod:`.compiled_sequence`). A waypoint plan's lanes hold x, y, z and yaw modeAbs, and its
+firmware tick skips the other modes' branches (``general``).
+
 **Exactness.** Each function here is the reference core's function of the same name written
 out again operation by operation, in the same order and association: the plant, noise and
 estimate on float64, the firmware on float32 as the firmware computes (firmware/cfloat.py):
