@@ -309,56 +309,17 @@ def prepare_piecewise(TP: np.ndarray, C: np.ndarray, j: int, n_pieces: int,
 
 # ---------------------------------------------------------------- Horner (per tick)
 @njit(**_INLINE)
-def _horner8(TP: np.ndarray, j: int, row: int, b: int, t: np.float32) -> np.float32:
-    """``polyval`` of ``TP[j, row, b:b + 8]``: Horner's rule from ``p[7]`` down, starting
-    from ``0·t + p[7]``."""
-    x = _ZERO * t + _f32(TP[j, row, b + 7])
-    x = x * t + _f32(TP[j, row, b + 6])
-    x = x * t + _f32(TP[j, row, b + 5])
-    x = x * t + _f32(TP[j, row, b + 4])
-    x = x * t + _f32(TP[j, row, b + 3])
-    x = x * t + _f32(TP[j, row, b + 2])
-    x = x * t + _f32(TP[j, row, b + 1])
-    return x * t + _f32(TP[j, row, b])
-
-
-@njit(**_INLINE)
-def _horner7(TP: np.ndarray, j: int, row: int, b: int, t: np.float32) -> np.float32:
-    """``polyval`` of a first derivative: ``TP[j, row, b:b + 7]`` and its +0 ``p[7]``."""
-    x = _ZERO * t + _ZERO
-    x = x * t + _f32(TP[j, row, b + 6])
-    x = x * t + _f32(TP[j, row, b + 5])
-    x = x * t + _f32(TP[j, row, b + 4])
-    x = x * t + _f32(TP[j, row, b + 3])
-    x = x * t + _f32(TP[j, row, b + 2])
-    x = x * t + _f32(TP[j, row, b + 1])
-    return x * t + _f32(TP[j, row, b])
-
-
-@njit(**_INLINE)
-def _horner6(TP: np.ndarray, j: int, row: int, b: int, t: np.float32) -> np.float32:
-    """``polyval`` of a second derivative: ``TP[j, row, b:b + 6]``, +0, +0."""
-    x = _ZERO * t + _ZERO
-    x = x * t + _ZERO
-    x = x * t + _f32(TP[j, row, b + 5])
-    x = x * t + _f32(TP[j, row, b + 4])
-    x = x * t + _f32(TP[j, row, b + 3])
-    x = x * t + _f32(TP[j, row, b + 2])
-    x = x * t + _f32(TP[j, row, b + 1])
-    return x * t + _f32(TP[j, row, b])
-
-
-@njit(**_INLINE)
-def _horner5(TP: np.ndarray, j: int, row: int, b: int, t: np.float32) -> np.float32:
-    """``polyval`` of a third derivative: ``TP[j, row, b:b + 5]``, +0, +0, +0."""
-    x = _ZERO * t + _ZERO
-    x = x * t + _ZERO
-    x = x * t + _ZERO
-    x = x * t + _f32(TP[j, row, b + 4])
-    x = x * t + _f32(TP[j, row, b + 3])
-    x = x * t + _f32(TP[j, row, b + 2])
-    x = x * t + _f32(TP[j, row, b + 1])
-    return x * t + _f32(TP[j, row, b])
+def _horner(TP: np.ndarray, j: int, row: int, b: int, n: int, t: np.float32) -> np.float32:
+    """``polyval`` of a polynomial whose ``n`` lowest coefficients are ``TP[j, row, b:b + n]``
+    and the rest the +0 that ``polyder`` leaves (``n`` = 8, 7, 6, 5: a position and its
+    three derivatives): Horner's rule from ``p[7]`` down, ``x = x·t + p[i]`` from ``x = 0``,
+    every step done as the reference does it (the constant ``n`` of each call site unrolls
+    it)."""
+    x = _ZERO
+    for i in range(_PP - 1, -1, -1):
+        c = _f32(TP[j, row, b + i]) if i < n else _ZERO
+        x = x * t + c
+    return x
 
 
 # ---------------------------------------------------------------- struct traj_eval
@@ -376,20 +337,20 @@ def _poly4d_eval(TP: np.ndarray, j: int, row: int, t: np.float32, C: np.ndarray,
     """``poly4d_eval`` of prepared piece ``row`` into ``C[j, e:]``: position, velocity,
     acceleration, jerk, yaw and the body rates of differential flatness, each vector helper
     written out as ``math3d.h`` has it."""
-    pos0 = _horner8(TP, j, row, PREP_X + PREP_POS, t)
-    pos1 = _horner8(TP, j, row, PREP_Y + PREP_POS, t)
-    pos2 = _horner8(TP, j, row, PREP_Z + PREP_POS, t)
-    yaw = _horner8(TP, j, row, PREP_YAW + PREP_POS, t)
-    vel0 = _horner7(TP, j, row, PREP_X + PREP_VEL, t)
-    vel1 = _horner7(TP, j, row, PREP_Y + PREP_VEL, t)
-    vel2 = _horner7(TP, j, row, PREP_Z + PREP_VEL, t)
-    dyaw = _horner7(TP, j, row, PREP_YAW + PREP_VEL, t)
-    acc0 = _horner6(TP, j, row, PREP_X + PREP_ACC, t)
-    acc1 = _horner6(TP, j, row, PREP_Y + PREP_ACC, t)
-    acc2 = _horner6(TP, j, row, PREP_Z + PREP_ACC, t)
-    jerk0 = _horner5(TP, j, row, PREP_X + PREP_JERK, t)
-    jerk1 = _horner5(TP, j, row, PREP_Y + PREP_JERK, t)
-    jerk2 = _horner5(TP, j, row, PREP_Z + PREP_JERK, t)
+    pos0 = _horner(TP, j, row, PREP_X + PREP_POS, 8, t)
+    pos1 = _horner(TP, j, row, PREP_Y + PREP_POS, 8, t)
+    pos2 = _horner(TP, j, row, PREP_Z + PREP_POS, 8, t)
+    yaw = _horner(TP, j, row, PREP_YAW + PREP_POS, 8, t)
+    vel0 = _horner(TP, j, row, PREP_X + PREP_VEL, 7, t)
+    vel1 = _horner(TP, j, row, PREP_Y + PREP_VEL, 7, t)
+    vel2 = _horner(TP, j, row, PREP_Z + PREP_VEL, 7, t)
+    dyaw = _horner(TP, j, row, PREP_YAW + PREP_VEL, 7, t)
+    acc0 = _horner(TP, j, row, PREP_X + PREP_ACC, 6, t)
+    acc1 = _horner(TP, j, row, PREP_Y + PREP_ACC, 6, t)
+    acc2 = _horner(TP, j, row, PREP_Z + PREP_ACC, 6, t)
+    jerk0 = _horner(TP, j, row, PREP_X + PREP_JERK, 5, t)
+    jerk1 = _horner(TP, j, row, PREP_Y + PREP_JERK, 5, t)
+    jerk2 = _horner(TP, j, row, PREP_Z + PREP_JERK, 5, t)
 
     # thrust = vadd(acc, (0, 0, g)); z_body = vnormalize(thrust) = vscl(1 / vmag, thrust)
     th0 = acc0 + _ZERO
@@ -482,10 +443,10 @@ def _end_point(TP: np.ndarray, j: int, row: int, t: np.float32, C: np.ndarray,
                e: int) -> None:
     """The end hold's point: piece ``row`` as stored (unstretched) at ``t``, position and yaw
     (what ``poly4d_eval`` gives for them), with zero derivatives."""
-    C[j, e + EV_POS] = _horner8(TP, j, row, 0, t)
-    C[j, e + EV_POS + 1] = _horner8(TP, j, row, _PP, t)
-    C[j, e + EV_POS + 2] = _horner8(TP, j, row, 2 * _PP, t)
-    C[j, e + EV_YAW] = _horner8(TP, j, row, 3 * _PP, t)
+    C[j, e + EV_POS] = _horner(TP, j, row, 0, 8, t)
+    C[j, e + EV_POS + 1] = _horner(TP, j, row, _PP, 8, t)
+    C[j, e + EV_POS + 2] = _horner(TP, j, row, 2 * _PP, 8, t)
+    C[j, e + EV_YAW] = _horner(TP, j, row, 3 * _PP, 8, t)
     _zero_derivatives(C, j, e)
 
 

@@ -144,10 +144,7 @@ def _run_kernel(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> RunRes
     try:
         eng = CompiledEngine(cfg, plan, [{}], [cfg.seed], threads=1)
     except KeyboardInterrupt as exc:  # while the kernel loads: nothing flown yet
-        _interrupted(exc, RunResult(status=Status.INTERRUPTED.value, flight_time=None,
-                                    waypoints=[], ticks=0, sim_time=0.0,
-                                    wall_time=time.perf_counter() - wall0,
-                                    reason=_interrupt_reason(exc)), log, 0)
+        _interrupted_at(exc, log, 0, 0, tm.dt, wall0)
         raise
     last = [K.WAITING, 0, 0]  # status, waypoint index, tick of the last row recorded
 
@@ -180,11 +177,7 @@ def _run_kernel(cfg: RunConfig, plan: FlightPlan, log: TickLog | None) -> RunRes
     try:  # unrecorded: the whole flight in one kernel call, as the batch flies it
         summary = eng.fly_recorded(FLUSH_TICKS, sink) if log is not None else eng.run()[0]
     except KeyboardInterrupt as exc:  # Ctrl-C / SIGTERM between two kernel calls
-        k = last[2]
-        _interrupted(exc, RunResult(status=Status.INTERRUPTED.value, flight_time=None,
-                                    waypoints=[], ticks=k + 1, sim_time=k * tm.dt,
-                                    wall_time=time.perf_counter() - wall0,
-                                    reason=_interrupt_reason(exc)), log, k)
+        _interrupted_at(exc, log, last[2], last[2] + 1, tm.dt, wall0)
         raise
     except BaseException:
         if log is not None:  # the bag is closed, whatever went wrong
@@ -298,16 +291,10 @@ def _run_sequence_kernel(cfg: RunConfig, plan: SequencePlan, log: TickLog | None
     wall0 = time.perf_counter()
     last_k = [0]  # the last tick recorded
 
-    def interrupted(exc: KeyboardInterrupt, k: int) -> None:
-        _interrupted(exc, RunResult(status=Status.INTERRUPTED.value, flight_time=None,
-                                    waypoints=[], ticks=k + 1, sim_time=k * dt,
-                                    wall_time=time.perf_counter() - wall0,
-                                    reason=_interrupt_reason(exc)), log, k)
-
     try:
         eng = SequenceEngine(cfg, plan, [{}], [cfg.seed], threads=1)
     except KeyboardInterrupt as exc:  # while the kernel loads: nothing flown yet
-        interrupted(exc, 0)
+        _interrupted_at(exc, log, 0, 0, dt, wall0)
         raise
     wall0 = time.perf_counter()  # the flight's loop, as for a waypoint plan
 
@@ -347,7 +334,7 @@ def _run_sequence_kernel(cfg: RunConfig, plan: SequencePlan, log: TickLog | None
     try:
         k = eng.fly_recorded_sequence(FLUSH_TICKS, sink, record=log is not None)
     except KeyboardInterrupt as exc:  # Ctrl-C / SIGTERM between two kernel calls
-        interrupted(exc, last_k[0])
+        _interrupted_at(exc, log, last_k[0], last_k[0] + 1, dt, wall0)
         raise
     except BaseException:
         if log is not None:  # the bag is closed, whatever went wrong
@@ -466,6 +453,16 @@ def _run_sequence(cfg: RunConfig, plan: SequencePlan, log: TickLog | None,
         elif log is not None:
             result.bag = log.close(k, result.to_dict())
     return result
+
+
+def _interrupted_at(exc: KeyboardInterrupt, log: TickLog | None, k: int, ticks: int,
+                    dt: float, wall0: float) -> None:
+    """A kernel flight stopped by a signal after tick ``k`` (``ticks`` flown): its result,
+    its bag closed (:func:`_interrupted`)."""
+    _interrupted(exc, RunResult(status=Status.INTERRUPTED.value, flight_time=None,
+                                waypoints=[], ticks=ticks, sim_time=k * dt,
+                                wall_time=time.perf_counter() - wall0,
+                                reason=_interrupt_reason(exc)), log, k)
 
 
 def _interrupt_reason(exc: KeyboardInterrupt) -> str:
