@@ -431,6 +431,7 @@ def test_state_round_trip(variant: str) -> None:
     assert fresh.tick == ls.a.tick or ls.a.tick is None
 
 
+@pytest.mark.slow  # compiles the code afresh to read it: a minute or two
 def test_the_tick_is_one_function_without_reference_counting() -> None:
     """commander_tick as the flight loop calls it, freshly compiled (a cached function has
     no code to read): its helpers and the trajectory evaluation inlined (no call but libm's),

@@ -437,6 +437,7 @@ DOUBLE_ARITH = re.compile(r"\bv?(?:add|sub|mul|div)[sp]d\b")
 ALLOC = re.compile(r"NRT_MemInfo_alloc|NRT_Allocate")
 
 
+@pytest.mark.slow  # compiles the code afresh to read it: a minute or two
 def test_hot_functions_are_float32_without_fma_or_allocation() -> None:
     """As test_kernel_float32.py reads the kernel's stages: the evaluation's arithmetic is
     single precision (sin, cos, sqrt and fmod take doubles, no double arithmetic), no fused
